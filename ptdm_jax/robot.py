@@ -1,0 +1,212 @@
+"""The differential-drive mobile manipulator (DDMoMa): constants, forward kinematics, keypoints.
+
+This module is the single source of truth for the robot. Everything else (the MJCF in `assets/`,
+the optimiser's limits, the network's keypoint sequence, the referee) reads its numbers from `DDMOMA`.
+
+State convention: `s = [x, y, theta, q1..q7]` (10 numbers, metres and radians), the path form used by
+the network is `[x, y, cos theta, sin theta, q1..q7]` (11 numbers).
+
+All functions take one state; batch them with `jax.vmap`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+STATE_DIM = 10
+PATH_STATE_DIM = 11
+NUM_JOINTS = 7
+NUM_SPHERES = 12
+NUM_KEYPOINTS = 9
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotSpec:
+  """Geometry and limits of a differential-drive base carrying a 7-DoF arm (a RealMan RM75).
+
+  Hashable, so it can be a static argument of a jitted function.
+  """
+
+  # Chassis box (full edge lengths, m); its top is at z = chassis_size[2].
+  chassis_size: tuple[float, float, float] = (0.685, 0.57, 0.155)
+  # Base collision model: a vertical cylinder from z = 0 to z = base_height.
+  base_radius: float = 0.4
+  base_height: float = 0.155
+  # Arm mount in the base frame (relative to the chassis top centre) and its yaw about z.
+  mount_offset: tuple[float, float, float] = (0.0, 0.115, 0.016)
+  mount_yaw: float = -math.pi / 4
+  # Segment lengths along the local z axis, split at the joints (segment i ends at joint i+1).
+  segment_lengths: tuple[float, ...] = (0.139, 0.1015, 0.1525, 0.1035, 0.1285, 0.0815, 0.144, 0.05)
+  # Joint axes in the local frame: "z" for joints 1, 3, 5, 7 and "y" for joints 2, 4, 6.
+  joint_axes: tuple[str, ...] = ("z", "y", "z", "y", "z", "y", "z")
+  # Symmetric joint limits |q_i| <= joint_limits[i] (rad).
+  joint_limits: tuple[float, ...] = (3.1, 2.26, 3.1, 2.355, 3.1, 2.23, 6.28)
+  # Collision spheres: the segment each sits on, its offset along local z from that segment's start, radius.
+  sphere_segment: tuple[int, ...] = (0, 0, 1, 2, 2, 3, 4, 4, 5, 6, 6, 7)
+  sphere_offset: tuple[float, ...] = (
+      0.049, 0.139, 0.1015, 0.0725, 0.1525, 0.1035, 0.0585, 0.1285, 0.0815, 0.074, 0.144, 0.1)
+  sphere_radius: tuple[float, ...] = (
+      0.06, 0.06, 0.08, 0.055, 0.055, 0.07, 0.055, 0.055, 0.06, 0.055, 0.055, 0.08)
+  # Self-collision: spheres i < j with j > i + 1 must not overlap; spheres with index >= this must
+  # keep out of the chassis cylinder (radius base_radius, up to z = base_height + chassis_margin).
+  first_chassis_checked_sphere: int = 3
+  chassis_margin: float = 0.016
+  # Dynamic limits.
+  max_speed: float = 1.0  # |v|, m/s
+  max_accel: float = 0.8  # |dv/dt|, m/s^2
+  max_yaw_rate: float = 1.25  # |omega|, rad/s
+  max_yaw_accel: float = 1.0  # |domega/dt|, rad/s^2
+  max_joint_speed: float = 2.35  # rad/s
+  max_joint_accel: float = 6.28  # rad/s^2
+
+  @property
+  def mount_height(self) -> float:
+    """Height of the arm mount above the floor (m)."""
+    return self.chassis_size[2] + self.mount_offset[2]
+
+  @property
+  def self_collision_pairs(self) -> np.ndarray:
+    """(P, 2) int array of sphere index pairs (i, j), j > i + 1, checked for self-collision."""
+    n = len(self.sphere_radius)
+    return np.array([(i, j) for i in range(n) for j in range(i + 2, n)], dtype=np.int32)
+
+
+DDMOMA = RobotSpec()
+
+
+class ArmPoints(NamedTuple):
+  """World-frame points of one state's forward kinematics (metres)."""
+
+  sphere_centres: jax.Array  # (12, 3)
+  joint_positions: jax.Array  # (7, 3): joint i's origin, i = 1..7
+  mount_position: jax.Array  # (3,)
+
+
+def _rot_z(angle: jax.Array) -> jax.Array:
+  c, s = jnp.cos(angle), jnp.sin(angle)
+  zero, one = jnp.zeros_like(c), jnp.ones_like(c)
+  return jnp.array([[c, -s, zero], [s, c, zero], [zero, zero, one]])
+
+
+def _rot_y(angle: jax.Array) -> jax.Array:
+  c, s = jnp.cos(angle), jnp.sin(angle)
+  zero, one = jnp.zeros_like(c), jnp.ones_like(c)
+  return jnp.array([[c, zero, s], [zero, one, zero], [-s, zero, c]])
+
+
+_AXIS_ROTATION = {"z": _rot_z, "y": _rot_y}
+
+
+def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints:
+  """Collision-sphere centres, joint origins and mount position of one state `[x, y, theta, q1..q7]`."""
+  x, y, theta, q = state[0], state[1], state[2], state[3:]
+  base_rotation = _rot_z(theta)
+  mount_position = (jnp.array([x, y, robot.chassis_size[2]])
+                    + base_rotation @ jnp.asarray(robot.mount_offset, state.dtype))
+  rotation = _rot_z(theta + robot.mount_yaw)
+  position = mount_position
+  segment_starts, segment_axes = [], []
+  for i, length in enumerate(robot.segment_lengths):
+    z_axis = rotation[:, 2]
+    segment_starts.append(position)
+    segment_axes.append(z_axis)
+    position = position + z_axis * length
+    if i < NUM_JOINTS:
+      rotation = rotation @ _AXIS_ROTATION[robot.joint_axes[i]](q[i])
+  starts, axes = jnp.stack(segment_starts), jnp.stack(segment_axes)
+  seg = np.asarray(robot.sphere_segment)
+  offsets = jnp.asarray(robot.sphere_offset, state.dtype)[:, None]
+  sphere_centres = starts[seg] + axes[seg] * offsets
+  return ArmPoints(sphere_centres, starts[1:NUM_JOINTS + 1], mount_position)
+
+
+def sphere_centres(state: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
+  """(12, 3) world-frame collision-sphere centres of one state."""
+  return forward_kinematics(state, robot).sphere_centres
+
+
+def sphere_radii(robot: RobotSpec = DDMOMA) -> jax.Array:
+  """(12,) collision-sphere radii (m), in the order of `sphere_centres`."""
+  return jnp.asarray(robot.sphere_radius)
+
+
+def normalise_joints(q: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
+  """Joint angles mapped to [-1, 1] by their limits: (2q - max - min) / (max - min)."""
+  return q / jnp.asarray(robot.joint_limits, q.dtype)
+
+
+def denormalise_joints(q_normalised: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
+  """Inverse of `normalise_joints`."""
+  return q_normalised * jnp.asarray(robot.joint_limits, q_normalised.dtype)
+
+
+def keypoints(state: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
+  """The keypoint sequence (KSE) of one state: (9, 4) rows `[x, y, z, feature]`.
+
+  Row 0 is the base centre on the floor (feature cos theta), row 1 the arm mount (feature sin theta),
+  rows 2..8 the origins of joints 1..7 (feature: that joint's angle normalised to [-1, 1]).
+  """
+  points = forward_kinematics(state, robot)
+  theta = state[2]
+  base = jnp.array([state[0], state[1], 0.0], state.dtype)
+  xyz = jnp.concatenate([base[None], points.mount_position[None], points.joint_positions])
+  feature = jnp.concatenate([jnp.stack([jnp.cos(theta), jnp.sin(theta)]),
+                             normalise_joints(state[3:], robot)])
+  return jnp.concatenate([xyz, feature[:, None]], axis=1)
+
+
+def task_keypoints(start: jax.Array, goal: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
+  """(18, 4) keypoint tokens of a task: the start's 9 keypoints, then the goal's.
+
+  Built from the true start and goal headings; the caller expresses them in whichever frame it needs.
+  """
+  return jnp.concatenate([keypoints(start, robot), keypoints(goal, robot)])
+
+
+def to_path_form(state: jax.Array) -> jax.Array:
+  """`[x, y, theta, q]` (10) -> `[x, y, cos theta, sin theta, q]` (11)."""
+  return jnp.concatenate([state[:2], jnp.cos(state[2:3]), jnp.sin(state[2:3]), state[3:]])
+
+
+def from_path_form(path_state: jax.Array) -> jax.Array:
+  """`[x, y, cos, sin, q]` (11) -> `[x, y, theta, q]` (10); (cos, sin) need not be unit length."""
+  theta = jnp.arctan2(path_state[3], path_state[2])
+  return jnp.concatenate([path_state[:2], theta[None], path_state[4:]])
+
+
+def check_state(state, name: str = "state", robot: RobotSpec = DDMOMA) -> np.ndarray:
+  """Host-side validation of a user-given state; returns it as a float64 numpy array.
+
+  Raises ValueError naming `name` for a wrong length, non-finite values or joints beyond their limits.
+  """
+  try:
+    array = np.asarray(state, dtype=np.float64)
+  except (TypeError, ValueError) as err:
+    raise ValueError(f"{name}: expected {STATE_DIM} numbers [x, y, theta, q1..q7], got {state!r}") from err
+  if array.shape != (STATE_DIM,):
+    raise ValueError(f"{name}: expected {STATE_DIM} numbers [x, y, theta, q1..q7], got shape {array.shape}")
+  if not np.all(np.isfinite(array)):
+    raise ValueError(f"{name}: contains NaN or infinity: {array.tolist()}")
+  limits = np.asarray(robot.joint_limits)
+  beyond = np.nonzero(np.abs(array[3:]) > limits + 1e-9)[0]
+  if beyond.size:
+    j = int(beyond[0])
+    raise ValueError(f"{name}: joint q{j + 1} = {array[3 + j]:.4f} rad is beyond its limit +-{limits[j]}")
+  return array
+
+
+def random_states(key: jax.Array, num: int, half_extent: float = 4.5,
+                  robot: RobotSpec = DDMOMA) -> jax.Array:
+  """(num, 10) states with base xy uniform in a square, yaw uniform, joints uniform within limits."""
+  k_xy, k_theta, k_q = jax.random.split(key, 3)
+  xy = jax.random.uniform(k_xy, (num, 2), minval=-half_extent, maxval=half_extent)
+  theta = jax.random.uniform(k_theta, (num, 1), minval=-jnp.pi, maxval=jnp.pi)
+  limits = jnp.asarray(robot.joint_limits)
+  q = jax.random.uniform(k_q, (num, NUM_JOINTS), minval=-limits, maxval=limits)
+  return jnp.concatenate([xy, theta, q], axis=1)
