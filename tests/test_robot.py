@@ -1,0 +1,89 @@
+"""Robot model: reference heights, keypoints from FK, conversions, gradients, input checks.
+
+MuJoCo parity of the FK lives in test_mjcf.py.
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from ptdm_jax import robot
+
+# Sphere heights at q = 0 listed in the robot's reference sheet (independent of the code's constants).
+REFERENCE_SPHERE_Z = [0.22, 0.31, 0.4115, 0.484, 0.564, 0.6675, 0.726, 0.796, 0.8775, 0.9515, 1.0215, 1.1215]
+REFERENCE_Y_JOINT_HEIGHTS_ABOVE_MOUNT = [0.2405, 0.4965, 0.7065]
+REFERENCE_FLANGE_ABOVE_MOUNT = 0.8505
+
+
+def test_reference_geometry_at_zero():
+  points = robot.forward_kinematics(jnp.zeros(10))
+  centres = np.asarray(points.sphere_centres)
+  np.testing.assert_allclose(centres[:, 2], REFERENCE_SPHERE_Z, atol=1e-6)
+  np.testing.assert_allclose(centres[:, :2], np.tile([0.0, 0.115], (12, 1)), atol=1e-6)
+  mount_z = float(points.mount_position[2])
+  joints_z = np.asarray(points.joint_positions)[:, 2] - mount_z
+  np.testing.assert_allclose(joints_z[[1, 3, 5]], REFERENCE_Y_JOINT_HEIGHTS_ABOVE_MOUNT, atol=1e-6)
+  np.testing.assert_allclose(joints_z[6], REFERENCE_FLANGE_ABOVE_MOUNT, atol=1e-6)
+
+
+def test_base_pose_moves_the_arm_rigidly():
+  key = jax.random.key(0)
+  q = robot.random_states(key, 1)[0, 3:]
+  at_origin = robot.sphere_centres(jnp.concatenate([jnp.zeros(3), q]))
+  x, y, theta = 1.3, -2.0, 0.7
+  moved = robot.sphere_centres(jnp.concatenate([jnp.array([x, y, theta]), q]))
+  c, s = np.cos(theta), np.sin(theta)
+  expected = np.asarray(at_origin) @ np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]]) + [x, y, 0]
+  np.testing.assert_allclose(moved, expected, atol=1e-5)
+
+
+def test_keypoints_are_fk_joints_with_features():
+  states = robot.random_states(jax.random.key(1), 64)
+  kse = jax.vmap(robot.keypoints)(states)
+  points = jax.vmap(robot.forward_kinematics)(states)
+  assert kse.shape == (64, robot.NUM_KEYPOINTS, 4)
+  np.testing.assert_allclose(kse[:, 2:, :3], points.joint_positions, atol=1e-6)
+  np.testing.assert_allclose(kse[:, 1, :3], points.mount_position, atol=1e-6)
+  np.testing.assert_allclose(kse[:, 0, :2], states[:, :2], atol=1e-6)
+  np.testing.assert_allclose(kse[:, 0, 2], 0.0)
+  np.testing.assert_allclose(kse[:, 0, 3], np.cos(states[:, 2]), atol=1e-6)
+  np.testing.assert_allclose(kse[:, 1, 3], np.sin(states[:, 2]), atol=1e-6)
+  limits = np.asarray(robot.DDMOMA.joint_limits)
+  np.testing.assert_allclose(kse[:, 2:, 3], (2 * states[:, 3:] - limits - (-limits)) / (2 * limits), atol=1e-6)
+  task = robot.task_keypoints(states[0], states[1])
+  np.testing.assert_allclose(task, np.concatenate([kse[0], kse[1]]), atol=1e-6)
+
+
+def test_path_form_round_trip():
+  states = robot.random_states(jax.random.key(2), 100)
+  path = jax.vmap(robot.to_path_form)(states)
+  assert path.shape == (100, robot.PATH_STATE_DIM)
+  np.testing.assert_allclose(jax.vmap(robot.from_path_form)(path), states, atol=1e-5)
+  np.testing.assert_allclose(robot.normalise_joints(robot.denormalise_joints(states[:, 3:] / 7)), states[:, 3:] / 7,
+                             atol=1e-6)
+
+
+def test_gradient_of_clearance_cost_through_fk_is_finite():
+  obstacle = jnp.array([0.3, 0.2, 0.6])
+
+  def cost(state):
+    d = jnp.linalg.norm(robot.sphere_centres(state) - obstacle, axis=-1) - robot.sphere_radii()
+    return jnp.sum(jax.nn.relu(0.3 - d) ** 2)
+
+  states = robot.random_states(jax.random.key(3), 32).at[0].set(jnp.zeros(10))
+  grads = jax.vmap(jax.grad(cost))(states)
+  assert np.all(np.isfinite(grads))
+  assert np.any(np.abs(grads) > 0)
+
+
+@pytest.mark.parametrize("bad, field_text", [
+    ([0.0] * 9, "shape"),
+    ([0.0] * 9 + [float("nan")], "NaN"),
+    ([0.0] * 3 + [4.0] + [0.0] * 6, "q1"),
+    ("not a state", "expected"),
+])
+def test_check_state_errors_name_the_field(bad, field_text):
+  with pytest.raises(ValueError, match="start") as info:
+    robot.check_state(bad, "start")
+  assert field_text in str(info.value)
