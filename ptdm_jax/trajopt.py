@@ -1,0 +1,328 @@
+"""Gradient-based whole-body trajectory optimisation over SDF grids (arc length-yaw form).
+
+One candidate's cost is written once (`objective`): jerk + time + smoothed penalties on the dynamic
+limits, joint limits, base clearance on the 2-D field, arm clearance on the 3-D grid and
+self-collision, plus an augmented-Lagrangian term that brings the final base position to the goal.
+`optimize` runs optax's L-BFGS on all candidates of one problem at once (vmap), stops as soon as one
+candidate passes the acceptance test and keeps the shortest feasible one; vmap it again over problems.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from ptdm_jax import robot as robot_lib
+from ptdm_jax import sdf as sdf_lib
+from ptdm_jax import trajectory as traj_lib
+from ptdm_jax.geometry import cylinder_sdf
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajOptConfig:
+  """Static settings of the optimiser (hashable: a jit static argument)."""
+
+  num_pieces: int = 16
+  samples_per_piece: int = 6  # penalty samples per spline piece
+  check_samples_per_piece: int = 12  # denser samples for the acceptance test
+  max_iterations: int = 300
+  check_every: int = 10  # iterations between acceptance tests and multiplier updates
+  # A feasible candidate is accepted once its cost improves by less than this fraction per check.
+  converged_fraction: float = 1e-3
+  lbfgs_memory: int = 10
+  # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
+  # joint limits 500); dynamic-limit penalties act on dimensionless ratios.
+  w_jerk: float = 1.0
+  w_time: float = 50.0
+  w_coupling: float = 3e4
+  w_accel: float = 3e4
+  w_joint_dynamics: float = 3e4
+  w_collision: float = 5e5
+  w_joint_limits: float = 5e3
+  smooth_width: float = 0.02  # width of the cubic start of the smoothed ReLU
+  # Penalties aim slightly inside the limits so the optimum lands within the acceptance tolerance.
+  limit_margin: float = 0.01
+  limit_tolerance: float = 0.01  # acceptance: dynamic limits may be exceeded by 1 %
+  base_clearance_factor: float = 1.05  # 2-D field >= 1.05 base radius
+  arm_clearance_factor: float = 1.1  # 3-D field >= 1.1 sphere radius
+  goal_tolerance: float = 0.01  # final base xy within 1 cm
+  penalty_init: float = 1e3  # augmented-Lagrangian weight of the final-position equality
+  penalty_growth: float = 2.0
+  penalty_max: float = 1e6
+  time_factor: float = 1.3  # initial duration = factor x trapezoidal time
+  robot: robot_lib.RobotSpec = robot_lib.DDMOMA
+
+  @property
+  def num_control(self) -> int:
+    return self.num_pieces + 3
+
+
+@struct.dataclass
+class PlanningProblem:
+  """What the optimiser needs of one task: boundary states and the scene's distance grids."""
+
+  start: jax.Array  # (10,)
+  goal: jax.Array  # (10,)
+  sdf_grid: sdf_lib.SdfGrid  # 3-D field for the arm
+  base_grid: sdf_lib.SdfGrid  # 2-D field for the base
+
+
+@struct.dataclass
+class Params:
+  """Optimisation variables of one candidate."""
+
+  interior: jax.Array  # (N - 6, 9) free control points
+  arc_end: jax.Array  # final arc length (m), signed
+  log_duration: jax.Array  # log T (s)
+
+
+@struct.dataclass
+class Candidate:
+  """Fixed data of one candidate: its goal yaw, unwrapped to the branch its seed turns through."""
+
+  goal_yaw: jax.Array
+
+
+def smooth_relu(x: jax.Array, width: float) -> jax.Array:
+  """C2 penalty: 0 for x <= 0, x^3 / (3 w) up to w, then the matching quadratic."""
+  cubic = x**3 / (3.0 * width)
+  quadratic = width**2 / 3.0 + width * (x - width) + (x - width) ** 2
+  return jnp.where(x <= 0.0, 0.0, jnp.where(x < width, cubic, quadratic))
+
+
+def _smooth_abs(x: jax.Array) -> jax.Array:
+  return jnp.sqrt(x * x + 1e-8)
+
+
+def build_trajectory(params: Params, candidate: Candidate, problem: PlanningProblem) -> traj_lib.Trajectory:
+  goal_channels = jnp.concatenate([params.arc_end[None], candidate.goal_yaw[None], problem.goal[3:]])
+  control = traj_lib.clamped_control(problem.start, goal_channels, params.interior)
+  return traj_lib.Trajectory(problem.start[:2], control, jnp.exp(params.log_duration))
+
+
+class Violations(NamedTuple):
+  """Per-sample constraint values; positive means violated. Dynamic ones are ratios minus one."""
+
+  coupling: jax.Array  # (K,)  |v|/v_max + |w|/w_max - 1
+  accel: jax.Array  # (K, 2) base linear and yaw acceleration
+  joint_speed: jax.Array  # (K, 7)
+  joint_accel: jax.Array  # (K, 7)
+  joint_limits: jax.Array  # (K, 7)
+  base_clearance: jax.Array  # (K,) metres short of the required base clearance
+  arm_clearance: jax.Array  # (K, 12) metres short of the required sphere clearance
+  self_collision: jax.Array  # (K, P + S) metres of overlap (pairs, then spheres vs chassis)
+
+
+def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_factor: float, arm_factor: float,
+               robot: robot_lib.RobotSpec) -> Violations:
+  """Constraint values at every sample of a trajectory."""
+  v, w = samples.vel[:, traj_lib.ARC], samples.vel[:, traj_lib.YAW]
+  acc = samples.acc[:, :2] / jnp.array([robot.max_accel, robot.max_yaw_accel])
+  coupling = _smooth_abs(v) / robot.max_speed + _smooth_abs(w) / robot.max_yaw_rate - 1.0
+  joint_speed = _smooth_abs(samples.vel[:, 2:]) / robot.max_joint_speed - 1.0
+  joint_accel = _smooth_abs(samples.acc[:, 2:]) / robot.max_joint_accel - 1.0
+  joint_limits = jnp.abs(samples.states[:, 3:]) / jnp.asarray(robot.joint_limits) - 1.0
+
+  base = base_factor * robot.base_radius - sdf_lib.lookup_many(problem.base_grid, samples.states[:, :2])
+  centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, robot)  # (K, 12, 3)
+  radii = jnp.asarray(robot.sphere_radius)
+  arm = arm_factor * radii - sdf_lib.lookup_many(problem.sdf_grid, centres)
+  pairs = robot.self_collision_pairs
+  gaps = jnp.linalg.norm(centres[:, pairs[:, 0]] - centres[:, pairs[:, 1]], axis=-1)
+  overlap = radii[pairs[:, 0]] + radii[pairs[:, 1]] - gaps
+  chassis_height = robot.base_height + robot.chassis_margin
+  checked = slice(robot.first_chassis_checked_sphere, None)
+
+  def chassis_overlap(state, c):
+    centre = jnp.array([state[0], state[1], 0.5 * chassis_height])
+    d = jax.vmap(cylinder_sdf, (0, None, None, None, None))(
+        c[checked], centre, jnp.array([0.0, 0.0, 1.0]), robot.base_radius, chassis_height)
+    return radii[checked] - d
+
+  chassis = jax.vmap(chassis_overlap)(samples.states, centres)
+  return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, base, arm,
+                    jnp.concatenate([overlap, chassis], axis=1))
+
+
+def objective(params: Params, multiplier: jax.Array, penalty: jax.Array, candidate: Candidate,
+              problem: PlanningProblem, config: TrajOptConfig) -> jax.Array:
+  """Scalar cost of one candidate under the current augmented-Lagrangian multiplier and penalty."""
+  traj = build_trajectory(params, candidate, problem)
+  intervals = config.num_pieces * config.samples_per_piece
+  samples = traj_lib.sample_uniform(traj, intervals)
+  viol = violations(samples, problem, config.base_clearance_factor, config.arm_clearance_factor, config.robot)
+  dt = traj.duration / intervals
+  m, width = config.limit_margin, config.smooth_width
+
+  def pen(x, margin=0.0):
+    return jnp.sum(smooth_relu(x + margin, width))
+
+  dynamics = (config.w_coupling * pen(viol.coupling, m) + config.w_accel * pen(viol.accel, m)
+              + config.w_joint_dynamics * (pen(viol.joint_speed, m) + pen(viol.joint_accel, m)))
+  geometry = config.w_collision * (pen(viol.base_clearance) + pen(viol.arm_clearance) + pen(viol.self_collision))
+  limits = config.w_joint_limits * pen(viol.joint_limits, m)
+  residual = samples.states[-1, :2] - problem.goal[:2]
+  equality = jnp.dot(multiplier, residual) + 0.5 * penalty * jnp.sum(residual**2)
+  return (config.w_jerk * jnp.sum(traj_lib.jerk_integral(traj)) + config.w_time * traj.duration
+          + dt * (dynamics + geometry + limits) + equality)
+
+
+class Assessment(NamedTuple):
+  feasible: jax.Array  # bool
+  duration: jax.Array  # s
+  worst_limit_ratio: jax.Array  # max over dynamic and joint limits of |value| / limit
+  min_base_clearance: jax.Array  # m, 2-D field minus the base radius
+  min_arm_clearance: jax.Array  # m, 3-D field minus each sphere's radius
+  max_self_overlap: jax.Array  # m
+  goal_error: jax.Array  # m
+
+
+def assess(params: Params, candidate: Candidate, problem: PlanningProblem, config: TrajOptConfig) -> Assessment:
+  """Acceptance test on dense samples: limits within tolerance, no contact on the grids, goal reached."""
+  traj = build_trajectory(params, candidate, problem)
+  samples = traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
+  viol = violations(samples, problem, 1.0, 1.0, config.robot)
+  worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
+                                   viol.joint_accel.max(), viol.joint_limits.max()]))
+  goal_error = jnp.linalg.norm(samples.states[-1, :2] - problem.goal[:2])
+  base, arm, self_overlap = -viol.base_clearance.min(), -viol.arm_clearance.min(), viol.self_collision.max()
+  feasible = ((worst <= 1.0 + config.limit_tolerance) & (base >= 0.0) & (arm >= 0.0) & (self_overlap <= 0.0)
+              & (goal_error <= config.goal_tolerance) & jnp.isfinite(traj.duration))
+  return Assessment(feasible, traj.duration, worst, base, arm, self_overlap, goal_error)
+
+
+def trapezoid_time(distance: jax.Array, max_rate: float, max_accel: float) -> jax.Array:
+  """Minimum time to travel `distance` from rest to rest under rate and acceleration limits."""
+  distance = jnp.abs(distance)
+  ramp = max_rate**2 / max_accel  # distance spent accelerating plus braking at full rate
+  return jnp.where(distance >= ramp, distance / max_rate + max_rate / max_accel,
+                   2.0 * jnp.sqrt(distance / max_accel))
+
+
+def normalised_trapezoid(tau: jax.Array, ramp: float = 0.25) -> jax.Array:
+  """Progress in [0, 1] at time fraction tau of a rest-to-rest trapezoid spending `ramp` on each ramp."""
+  peak = 1.0 / (1.0 - ramp)  # cruise rate that covers the unit distance
+  accel = peak / ramp
+  rising = 0.5 * accel * tau**2
+  cruise = 0.5 * peak * ramp + peak * (tau - ramp)
+  falling = 1.0 - 0.5 * accel * (1.0 - tau) ** 2
+  return jnp.where(tau < ramp, rising, jnp.where(tau < 1.0 - ramp, cruise, falling))
+
+
+def initial_guess(path: jax.Array, problem: PlanningProblem, config: TrajOptConfig,
+                  reverse: jax.Array | bool = False) -> tuple[Params, Candidate]:
+  """Seeds a candidate from an (M, 10) geometric path from start to goal.
+
+  The base follows the path's xy; yaw is the path's heading channel, unwrapped along the path (the
+  caller sets it: tangents for a planar path, the network's headings for a sampled one); joints follow
+  the path's joint channels. Time comes from a trapezoidal profile over the largest of the base
+  distance, the yaw change and the joint travel. `reverse` drives the path backwards (negative arc rate).
+  """
+  robot = config.robot
+  yaw = jnp.unwrap(path[:, 2])
+  # Put the start of the unwrapped yaw at the start's true heading, keeping its turns.
+  yaw = yaw - yaw[0] + problem.start[2]
+  arc = traj_lib.path_arc_length(path[:, :2])
+  length = arc[-1]
+  turn = jnp.sum(jnp.abs(jnp.diff(yaw)))
+  joint_travel = jnp.sum(jnp.abs(jnp.diff(path[:, 3:], axis=0)), axis=0)
+  duration = config.time_factor * jnp.maximum(jnp.max(jnp.stack([
+      trapezoid_time(length, robot.max_speed, robot.max_accel),
+      trapezoid_time(turn, robot.max_yaw_rate, robot.max_yaw_accel),
+      jnp.max(trapezoid_time(joint_travel, robot.max_joint_speed, robot.max_joint_accel)),
+  ])), 1.0)
+  # Progress along the path by combined normalised arc length, yaw and joint motion, so a path
+  # that turns or moves the arm in place still advances in time.
+  step = (jnp.linalg.norm(jnp.diff(path[:, :2], axis=0), axis=-1) / robot.max_speed
+          + jnp.abs(jnp.diff(yaw)) / robot.max_yaw_rate
+          + jnp.max(jnp.abs(jnp.diff(path[:, 3:], axis=0)), axis=-1) / robot.max_joint_speed)
+  progress = jnp.concatenate([jnp.zeros(1), jnp.cumsum(step)])
+  progress = progress / jnp.maximum(progress[-1], 1e-9)
+  # Interior control points sit near uniform times (the Greville points of a uniform cubic spline).
+  num_interior = config.num_control - 6
+  times = (jnp.arange(num_interior) + 2.0) / (config.num_control - 1.0)
+  along = normalised_trapezoid(times)
+  sign = jnp.where(reverse, -1.0, 1.0)
+  channels = jnp.concatenate([sign * arc[:, None], yaw[:, None], path[:, 3:]], axis=1)
+  interior = jax.vmap(lambda column: jnp.interp(along, progress, column), in_axes=1, out_axes=1)(channels)
+  # The goal heading on the branch nearest to where the path's yaw ends.
+  goal_yaw = yaw[-1] + jnp.remainder(problem.goal[2] - yaw[-1] + jnp.pi, 2 * jnp.pi) - jnp.pi
+  params = Params(interior, sign * length, jnp.log(duration))
+  return params, Candidate(goal_yaw)
+
+
+class Result(NamedTuple):
+  """Outcome of optimising the candidates of one problem."""
+
+  params: Params  # (C, ...) final variables of every candidate
+  assessment: Assessment  # (C,) acceptance test of every candidate
+  best: jax.Array  # index of the shortest feasible candidate (the least bad one if none is feasible)
+  success: jax.Array  # bool: some candidate passed
+  iterations: jax.Array  # L-BFGS iterations run
+
+
+def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
+             config: TrajOptConfig = TrajOptConfig()) -> Result:
+  """Optimises C candidates of one problem together; stops once any passes the acceptance test.
+
+  `params` and `candidates` carry a leading candidate axis. Jit with `config` static; vmap over problems.
+  """
+  solver = optax.lbfgs(memory_size=config.lbfgs_memory)
+  num_candidates = candidates.goal_yaw.shape[0]
+
+  def one_step(p, state, multiplier, penalty, candidate):
+    f = lambda x: objective(x, multiplier, penalty, candidate, problem, config)
+    value, grad = jax.value_and_grad(f)(p)
+    updates, state = solver.update(grad, state, p, value=value, grad=grad, value_fn=f)
+    return optax.apply_updates(p, updates), state
+
+  step_all = jax.vmap(one_step)
+  assess_all = jax.vmap(assess, (0, 0, None, None))
+
+  def residuals(p):
+    final = jax.vmap(lambda x, c: traj_lib.final_xy(build_trajectory(x, c, problem),
+                                                    config.num_pieces * config.samples_per_piece))(p, candidates)
+    return final - problem.goal[:2]
+
+  costs_all = jax.vmap(objective, (0, 0, 0, 0, None, None))
+
+  def body(carry):
+    p, state, multiplier, penalty, iteration, _, previous_cost, _ = carry
+    p, state = jax.lax.fori_loop(
+        0, config.check_every, lambda _, ps: step_all(ps[0], ps[1], multiplier, penalty, candidates), (p, state))
+    cost = costs_all(p, multiplier, penalty, candidates, problem, config)
+    converged = (previous_cost - cost) <= config.converged_fraction * jnp.abs(cost)
+    residual = residuals(p)
+    far = jnp.linalg.norm(residual, axis=-1) > config.goal_tolerance
+    multiplier = multiplier + penalty[:, None] * residual
+    penalty = jnp.where(far, jnp.minimum(penalty * config.penalty_growth, config.penalty_max), penalty)
+    assessment = assess_all(p, candidates, problem, config)
+    return p, state, multiplier, penalty, iteration + config.check_every, assessment, cost, converged
+
+  def cond(carry):
+    *_, iteration, assessment, _, converged = carry
+    return (iteration < config.max_iterations) & ~jnp.any(assessment.feasible & converged)
+
+  multiplier = jnp.zeros((num_candidates, 2))
+  penalty = jnp.full((num_candidates,), config.penalty_init)
+  initial = (params, jax.vmap(solver.init)(params), multiplier, penalty, jnp.asarray(0),
+             assess_all(params, candidates, problem, config),
+             costs_all(params, multiplier, penalty, candidates, problem, config),
+             jnp.zeros((num_candidates,), bool))
+  p, _, _, _, iterations, assessment, _, _ = jax.lax.while_loop(cond, body, initial)
+  badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.maximum(-assessment.min_base_clearance, 0.0)
+             + jnp.maximum(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
+             + assessment.goal_error)
+  score = jnp.where(assessment.feasible, assessment.duration, 1e6 + jnp.nan_to_num(badness, nan=1e6))
+  return Result(p, assessment, jnp.argmin(score), jnp.any(assessment.feasible), iterations)
+
+
+def best_trajectory(result: Result, candidates: Candidate, problem: PlanningProblem) -> traj_lib.Trajectory:
+  """The chosen candidate of a `Result` as a `Trajectory`."""
+  pick = lambda x: x[result.best]
+  return build_trajectory(jax.tree.map(pick, result.params), jax.tree.map(pick, candidates), problem)
