@@ -57,6 +57,10 @@ class RobotSpec:
   # keep out of the chassis cylinder (radius base_radius, up to z = base_height + chassis_margin).
   first_chassis_checked_sphere: int = 3
   chassis_margin: float = 0.016
+  # A compact arm posture folded over the base (top of the arm at 0.498 m, within 0.27 m of the base
+  # centre, free of self-collision by > 2 cm): a seed for passing under low obstacles. Found by a
+  # random search over joint space minimising height, then footprint; tests check its properties.
+  tucked_joints: tuple[float, ...] = (2.81, -1.65, -1.44, -1.65, -0.13, -1.56, 0.0)
   # Dynamic limits.
   max_speed: float = 1.0  # |v|, m/s
   max_accel: float = 0.8  # |dv/dt|, m/s^2
