@@ -83,9 +83,14 @@ class Params:
 
 @struct.dataclass
 class Candidate:
-  """Fixed data of one candidate: its goal yaw, unwrapped to the branch its seed turns through."""
+  """Fixed data of one candidate.
+
+  goal_yaw: the goal heading unwrapped to the branch its seed turns through.
+  active: False for padding candidates (a route that was not found), which are never accepted.
+  """
 
   goal_yaw: jax.Array
+  active: jax.Array
 
 
 def smooth_relu(x: jax.Array, width: float) -> jax.Array:
@@ -190,9 +195,9 @@ def assess(params: Params, candidate: Candidate, problem: PlanningProblem, confi
   worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
                                    viol.joint_accel.max(), viol.joint_limits.max()]))
   goal_error = jnp.linalg.norm(samples.states[-1, :2] - problem.goal[:2])
-  base, arm, self_overlap = -viol.base_clearance.min(), -viol.arm_clearance.min(), viol.self_collision.max()
+  base, arm, self_overlap = -viol.base_clearance.max(), -viol.arm_clearance.max(), viol.self_collision.max()
   feasible = ((worst <= 1.0 + config.limit_tolerance) & (base >= 0.0) & (arm >= 0.0) & (self_overlap <= 0.0)
-              & (goal_error <= config.goal_tolerance) & jnp.isfinite(traj.duration))
+              & (goal_error <= config.goal_tolerance) & jnp.isfinite(traj.duration) & candidate.active)
   return Assessment(feasible, traj.duration, worst, base, arm, self_overlap, goal_error)
 
 
@@ -253,7 +258,7 @@ def initial_guess(path: jax.Array, problem: PlanningProblem, config: TrajOptConf
   # The goal heading on the branch nearest to where the path's yaw ends.
   goal_yaw = yaw[-1] + jnp.remainder(problem.goal[2] - yaw[-1] + jnp.pi, 2 * jnp.pi) - jnp.pi
   params = Params(interior, sign * length, jnp.log(duration))
-  return params, Candidate(goal_yaw)
+  return params, Candidate(goal_yaw, jnp.asarray(True))
 
 
 class Result(NamedTuple):
@@ -306,7 +311,8 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
   def cond(carry):
     *_, iteration, assessment, _, converged = carry
-    return (iteration < config.max_iterations) & ~jnp.any(assessment.feasible & converged)
+    return ((iteration < config.max_iterations) & ~jnp.any(assessment.feasible & converged)
+            & jnp.any(candidates.active))
 
   multiplier = jnp.zeros((num_candidates, 2))
   penalty = jnp.full((num_candidates,), config.penalty_init)

@@ -1,0 +1,149 @@
+"""Trajectory optimiser and classical planner on problems with known answers.
+
+Every scene here has the same capacity, so one compiled planner serves all of them.
+"""
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from jax.test_util import check_grads
+
+from ptdm_jax import classical, robot, sdf, trajectory, trajopt
+from ptdm_jax import scene as scene_lib
+
+CAPACITY = (8, 1, 1)
+CONFIG = classical.ClassicalConfig()
+Q0 = [0.0] * 7
+
+
+def _problem(boxes, start, goal):
+  scene = scene_lib.make_scene(boxes=scene_lib.room_walls() + boxes, capacity=CAPACITY)
+  return scene, trajopt.PlanningProblem(jnp.asarray(start, jnp.float32), jnp.asarray(goal, jnp.float32),
+                                        sdf.build_sdf_grid(scene), sdf.build_base_grid(scene))
+
+
+@functools.cache
+def _planner():
+  return jax.jit(classical.plan, static_argnums=1)
+
+
+def _solve(problem):
+  out = _planner()(problem, CONFIG)
+  traj = trajopt.best_trajectory(out.result, out.candidates, problem)
+  return out, traj
+
+
+def _check_independently(scene, traj, robot_spec=robot.DDMOMA):
+  """Limits by finite differences of 0.01 s samples, collisions by the exact scene SDF."""
+  states = trajectory.states_every(traj, 0.01)
+  dt = 0.01
+  vel = np.diff(states, axis=0) / dt
+  heading = np.stack([np.cos(states[:-1, 2]), np.sin(states[:-1, 2])], axis=1)
+  forward = np.sum(vel[:, :2] * heading, axis=1)
+  sideways = vel[:, 0] * -heading[:, 1] + vel[:, 1] * heading[:, 0]
+  assert np.max(np.abs(sideways)) < 0.02, "the base slid sideways"
+  assert np.max(np.abs(forward)) <= robot_spec.max_speed * 1.02
+  assert np.max(np.abs(vel[:, 2])) <= robot_spec.max_yaw_rate * 1.02
+  assert np.max(np.abs(vel[:, 3:])) <= robot_spec.max_joint_speed * 1.02
+  assert np.all(np.abs(states[:, 3:]) <= np.asarray(robot_spec.joint_limits) + 1e-3)
+  centres = jax.vmap(robot.sphere_centres)(jnp.asarray(states, jnp.float32))
+  d_arm = jax.vmap(jax.vmap(scene_lib.scene_sdf, (None, 0)), (None, 0))(scene, centres)
+  assert np.min(np.asarray(d_arm) - np.asarray(robot_spec.sphere_radius)) > 0.0, "an arm sphere hit an obstacle"
+  d_base = jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, jnp.asarray(states[:, :2], jnp.float32),
+                                                         robot_spec.base_height)
+  assert np.min(d_base) > robot_spec.base_radius, "the base hit an obstacle"
+  return states
+
+
+def test_trapezoid_time_of_a_5m_drive():
+  assert abs(float(trajopt.trapezoid_time(5.0, 1.0, 0.8)) - 6.25) < 1e-6
+
+
+def test_straight_drive_is_near_time_optimal():
+  scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  out, traj = _solve(problem)
+  assert bool(out.result.success)
+  best = int(out.result.best)
+  assert float(out.result.assessment.worst_limit_ratio[best]) <= 1.01
+  duration = float(traj.duration)
+  assert 6.25 <= duration * 1.01 and duration <= 1.10 * 6.25, duration
+  states = _check_independently(scene, traj)
+  np.testing.assert_allclose(states[-1, :2], [2.5, 0.0], atol=0.011)
+
+
+def test_box_in_the_way_is_avoided():
+  scene, problem = _problem([((0.0, 0.0, 0.6), (1.0, 2.0, 1.2), 0.0)], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.2, 0.0] + Q0)
+  out, traj = _solve(problem)
+  assert bool(out.result.success)
+  states = _check_independently(scene, traj)
+  assert np.max(np.abs(states[:, 1])) > 1.0  # it went around
+
+
+def test_doorway_is_used():
+  # A tall wall across the room at x = 0 with a 1.2 m doorway centred at y = 2.
+  wall = [((0.0, -1.7, 0.8), (0.2, 6.6, 1.6), 0.0), ((0.0, 4.3, 0.8), (0.2, 1.4, 1.6), 0.0)]
+  scene, problem = _problem(wall, [-2.5, -1.0, 0.0] + Q0, [2.5, -1.0, 0.0] + Q0)
+  out, traj = _solve(problem)
+  assert bool(out.result.success)
+  states = _check_independently(scene, traj)
+  crossing = states[np.argmin(np.abs(states[:, 0]))]
+  assert 1.4 < crossing[1] < 2.6
+
+
+def test_arm_height_bar_forces_the_arm_down():
+  # A bar across the whole room from z = 0.6 up: the base fits under it, the raised arm does not.
+  bar = [((0.0, 0.0, 1.1), (0.4, 9.9, 1.0), 0.0)]
+  scene, problem = _problem(bar, [-2.0, 0.0, 0.0] + Q0, [2.0, 0.0, 0.0] + Q0)
+  out, traj = _solve(problem)
+  assert bool(out.result.success)
+  states = _check_independently(scene, traj)
+  under = states[np.abs(states[:, 0]) < 0.2]
+  tops = jax.vmap(robot.sphere_centres)(jnp.asarray(under, jnp.float32))[..., 2] + np.asarray(robot.DDMOMA.sphere_radius)
+  assert np.max(tops) < 0.6
+
+
+def test_enclosed_goal_is_a_failure():
+  ring = [((2.5, 1.0, 0.5), (2.0, 0.1, 1.0), 0.0), ((2.5, -1.0, 0.5), (2.0, 0.1, 1.0), 0.0),
+          ((1.5, 0.0, 0.5), (0.1, 2.0, 1.0), 0.0), ((3.5, 0.0, 0.5), (0.1, 2.0, 1.0), 0.0)]
+  _, problem = _problem(ring, [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  out, _ = _solve(problem)
+  assert not bool(out.result.success)
+  assert not bool(jnp.any(out.routes.valid))
+
+
+def test_batch_equals_one_at_a_time():
+  _, p1 = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  _, p2 = _problem([((0.0, 0.0, 0.6), (1.0, 2.0, 1.2), 0.0)], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.2, 0.0] + Q0)
+  batch = jax.tree.map(lambda a, b: jnp.stack([a, b]), p1, p2)
+  batched = jax.jit(jax.vmap(classical.plan, (0, None)), static_argnums=1)(batch, CONFIG)
+  for i, problem in enumerate((p1, p2)):
+    single, traj = _solve(problem)
+    assert bool(batched.result.success[i]) == bool(single.result.success)
+    np.testing.assert_allclose(batched.result.assessment.duration[i], single.result.assessment.duration,
+                               rtol=1e-3)
+
+
+def test_cost_gradients():
+  _, problem = _problem([((0.0, 0.0, 0.6), (1.0, 2.0, 1.2), 0.0)], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.2, 0.0] + Q0)
+  path = jnp.linspace(problem.start, problem.goal, 64)
+  params, candidate = trajopt.initial_guess(path, problem, trajopt.TrajOptConfig())
+  f = lambda p: trajopt.objective(p, jnp.zeros(2), 1e3, candidate, problem, trajopt.TrajOptConfig())
+  grad = jax.grad(f)(params)
+  assert all(np.all(np.isfinite(g)) for g in jax.tree.leaves(grad))  # this seed drives through the box
+  # Smooth region (away from the grid's kinks): the cost is differentiable in the duration.
+  g = lambda log_t: f(params.replace(log_duration=log_t))
+  check_grads(g, (params.log_duration,), order=1, modes=["rev"], atol=0.05, rtol=0.05, eps=1e-3)
+
+
+@pytest.mark.parametrize("x", [-1.0, 0.0, 0.01, 0.02, 0.5])
+def test_smooth_relu_is_c2_with_finite_gradients(x):
+  w = 0.02
+  f = lambda v: trajopt.smooth_relu(v, w)
+  g, h = jax.grad(f)(x), jax.grad(jax.grad(f))(x)
+  assert np.isfinite(g) and np.isfinite(h)
+  eps = 1e-4
+  for fn in (f, jax.grad(f)):
+    assert abs(float(fn(x + eps)) - float(fn(x - eps))) < 1e-2  # continuous up to the second derivative
