@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 from ptdm_jax import robot as robot_lib
@@ -15,6 +16,7 @@ from ptdm_jax import scene as scene_lib
 
 DEFAULT_SHAPE = (100, 100, 16)
 DEFAULT_RESOLUTION = 0.1
+_CORNERS = {d: np.array([[(c >> k) & 1 for k in range(d)] for c in range(2**d)]) for d in (2, 3)}
 
 
 @struct.dataclass
@@ -51,18 +53,17 @@ def build_base_grid(scene: scene_lib.Scene, shape: tuple[int, int] = DEFAULT_SHA
 
 def lookup(grid: SdfGrid, point: jax.Array) -> jax.Array:
   """Multilinear interpolation of the grid at one point (3-D or 2-D, matching the grid); clamped at the border."""
+  dims = grid.values.ndim
   shape = jnp.asarray(grid.values.shape)
-  index = (point - grid.origin) / grid.resolution
-  index = jnp.clip(index, 0.0, shape - 1.0)
+  index = jnp.clip((point - grid.origin) / grid.resolution, 0.0, shape - 1.0)
   lower = jnp.clip(jnp.floor(index), 0, shape - 2).astype(jnp.int32)
   frac = index - lower
-  dims = grid.values.ndim
-  value = 0.0
-  for corner in range(2**dims):
-    offset = jnp.array([(corner >> d) & 1 for d in range(dims)])
-    weight = jnp.prod(jnp.where(offset == 1, frac, 1.0 - frac))
-    value = value + weight * grid.values[tuple(lower + offset)]
-  return value
+  corners = jnp.asarray(_CORNERS[dims])  # (2^d, d) of 0/1
+  weights = jnp.prod(jnp.where(corners == 1, frac, 1.0 - frac), axis=-1)
+  # One gather of all corners through flat indices.
+  strides = jnp.asarray(np.cumprod((1,) + grid.values.shape[:0:-1])[::-1].copy(), jnp.int32)
+  flat = jnp.sum((lower + corners) * strides, axis=-1)
+  return jnp.dot(weights, grid.values.reshape(-1)[flat])
 
 
 def lookup_many(grid: SdfGrid, points: jax.Array) -> jax.Array:

@@ -17,6 +17,8 @@ themselves to form trapezoidal speed profiles.
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -92,23 +94,47 @@ class Samples:
   acc: jax.Array
 
 
+@functools.lru_cache(maxsize=None)
+def _uniform_sampling_basis(num_control: int, num_points: int) -> np.ndarray:
+  """(4, num_points, num_control) maps control points to value and derivatives (per unit knot spacing).
+
+  Uniform sample times sit at fixed fractions of T, so which piece and phase each falls on does not
+  depend on T: sampling is one constant linear map, and derivatives only scale by powers of 1/h.
+  """
+  pieces = num_control - 3
+  s = np.linspace(0.0, float(pieces), num_points)
+  index = np.clip(np.floor(s), 0, pieces - 1).astype(int)
+  u = s - index
+  powers = np.stack([
+      np.stack([np.ones_like(u), u, u**2, u**3], -1),
+      np.stack([np.zeros_like(u), np.ones_like(u), 2 * u, 3 * u**2], -1),
+      np.stack([np.zeros_like(u), np.zeros_like(u), 2 * np.ones_like(u), 6 * u], -1),
+      np.stack([np.zeros_like(u), np.zeros_like(u), np.zeros_like(u), 6 * np.ones_like(u)], -1),
+  ])  # (4, num_points, 4)
+  basis = np.zeros((4, num_points, num_control))
+  local = powers @ _BASIS  # (4, num_points, 4): weights of the piece's four control points
+  for k in range(4):
+    np.add.at(basis, (slice(None), np.arange(num_points), index + k), local[:, :, k])
+  return basis
+
+
 def sample_uniform(traj: Trajectory, num_intervals: int) -> Samples:
   """Samples at num_intervals + 1 uniform times; x, y by Simpson's rule on each interval."""
-  times = jnp.linspace(0.0, 1.0, num_intervals + 1) * traj.duration
-  mids = 0.5 * (times[1:] + times[:-1])
-  derivs = jax.vmap(channel_derivatives, (None, 0))(traj, times)
-  mid_derivs = jax.vmap(channel_derivatives, (None, 0))(traj, mids)
-
-  def planar_rate(d):
-    return d[1, ARC] * jnp.stack([jnp.cos(d[0, YAW]), jnp.sin(d[0, YAW])])
-
-  rate = jax.vmap(planar_rate)(derivs)
-  mid_rate = jax.vmap(planar_rate)(mid_derivs)
+  num_control = traj.control.shape[-2]
+  # Interval ends and midpoints together: 2 * num_intervals + 1 uniform points.
+  basis = jnp.asarray(_uniform_sampling_basis(num_control, 2 * num_intervals + 1), traj.control.dtype)
+  h = traj.duration / traj.num_pieces
+  scale = jnp.stack([jnp.ones_like(h), 1.0 / h, 1.0 / h**2])
+  derivs = jnp.einsum("dpn,nc->dpc", basis[:3], traj.control) * scale[:, None, None]  # (3, 2K+1, 9)
+  planar_rate = derivs[1, :, ARC, None] * jnp.stack([jnp.cos(derivs[0, :, YAW]), jnp.sin(derivs[0, :, YAW])], -1)
+  ends, mids = planar_rate[0::2], planar_rate[1::2]
   step = traj.duration / num_intervals
-  increments = (rate[:-1] + 4 * mid_rate + rate[1:]) * step / 6.0
-  xy = traj.start_xy + jnp.concatenate([jnp.zeros((1, 2), rate.dtype), jnp.cumsum(increments, 0)])
-  states = jnp.concatenate([xy, derivs[:, 0, YAW:YAW + 1], derivs[:, 0, 2:]], axis=1)
-  return Samples(times, states, derivs[:, 1], derivs[:, 2])
+  increments = (ends[:-1] + 4 * mids + ends[1:]) * step / 6.0
+  xy = traj.start_xy + jnp.concatenate([jnp.zeros((1, 2), increments.dtype), jnp.cumsum(increments, 0)])
+  at_ends = derivs[:, 0::2]
+  states = jnp.concatenate([xy, at_ends[0, :, YAW:YAW + 1], at_ends[0, :, 2:]], axis=1)
+  times = jnp.linspace(0.0, 1.0, num_intervals + 1) * traj.duration
+  return Samples(times, states, at_ends[1], at_ends[2])
 
 
 def final_xy(traj: Trajectory, num_intervals: int = 64) -> jax.Array:
