@@ -198,7 +198,7 @@ def check_state(state, name: str = "state", robot: RobotSpec = DDMOMA) -> np.nda
   if not np.all(np.isfinite(array)):
     raise ValueError(f"{name}: contains NaN or infinity: {array.tolist()}")
   limits = np.asarray(robot.joint_limits)
-  beyond = np.nonzero(np.abs(array[3:]) > limits + 1e-9)[0]
+  beyond = np.nonzero(np.abs(array[3:]) > limits + 1e-6)[0]  # float32 copies of the limits round up
   if beyond.size:
     j = int(beyond[0])
     raise ValueError(f"{name}: joint q{j + 1} = {array[3 + j]:.4f} rad is beyond its limit +-{limits[j]}")
