@@ -142,18 +142,38 @@ def final_xy(traj: Trajectory, num_intervals: int = 64) -> jax.Array:
   return sample_uniform(traj, num_intervals).states[-1, :2]
 
 
+def states_at_steps(traj: Trajectory, dt: float, num_steps: int) -> jax.Array:
+  """(num_steps + 1, 10) states at t = k dt (k = 0..num_steps), clamped to t <= T; jittable.
+
+  Channels are evaluated exactly at those times; x, y by Simpson's rule over each dt step. Times past T
+  repeat the final state, so a fixed `num_steps` serves every duration up to num_steps * dt.
+  """
+  times = jnp.minimum(jnp.arange(num_steps + 1) * dt, traj.duration)
+  mids = 0.5 * (times[1:] + times[:-1])
+  at = jax.vmap(channel_derivatives, (None, 0))
+  derivs, mid_derivs = at(traj, times), at(traj, mids)
+  rate = lambda d: d[:, 1, ARC, None] * jnp.stack([jnp.cos(d[:, 0, YAW]), jnp.sin(d[:, 0, YAW])], -1)
+  ends, middle = rate(derivs), rate(mid_derivs)
+  increments = (ends[:-1] + 4 * middle + ends[1:]) * (times[1:] - times[:-1])[:, None] / 6.0
+  xy = traj.start_xy + jnp.concatenate([jnp.zeros((1, 2), increments.dtype), jnp.cumsum(increments, 0)])
+  return jnp.concatenate([xy, derivs[:, 0, YAW:YAW + 1], derivs[:, 0, 2:]], axis=1)
+
+
+_states_at_steps = jax.jit(states_at_steps, static_argnums=(1, 2))
+
+
 def states_every(traj: Trajectory, dt: float = 0.01) -> np.ndarray:
-  """Host-side: (M, 10) states from t = 0 to T every dt seconds (the last one at exactly T)."""
+  """Host-side: (M, 10) float64 states from t = 0 to T every dt seconds, the last one at exactly T.
+
+  Compiles once per power-of-two bucket of the step count, not once per duration.
+  """
   duration = float(traj.duration)
-  intervals = max(2, int(np.ceil(duration / dt)))
-  # Integrate finely (Simpson on each dt step), then read the states at multiples of dt.
-  samples = jax.jit(sample_uniform, static_argnums=1)(traj, intervals)
-  times = np.asarray(samples.times)
-  wanted = np.minimum(np.arange(int(np.floor(duration / dt)) + 1) * dt, duration)
-  if wanted[-1] < duration - 1e-9:
-    wanted = np.append(wanted, duration)
-  states = np.asarray(samples.states, dtype=np.float64)
-  return np.stack([np.interp(wanted, times, states[:, j]) for j in range(states.shape[1])], axis=1)
+  if not np.isfinite(duration) or duration <= 0.0:
+    raise ValueError(f"duration: expected a positive finite number of seconds, got {duration}")
+  steps = int(np.ceil(duration / dt - 1e-9))
+  bucket = 1 << max(8, (steps - 1).bit_length())
+  states = np.asarray(_states_at_steps(traj, float(dt), bucket), dtype=np.float64)
+  return states[:steps + 1]
 
 
 def clamped_control(start: jax.Array, goal_channels: jax.Array, interior: jax.Array) -> jax.Array:

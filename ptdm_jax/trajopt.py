@@ -136,7 +136,8 @@ def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_factor:
   base = base_factor * robot.base_radius - sdf_lib.lookup_many(problem.base_grid, samples.states[:, :2])
   centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, robot)  # (K, 12, 3)
   radii = jnp.asarray(robot.sphere_radius)
-  arm = arm_factor * radii - sdf_lib.lookup_many(problem.sdf_grid, centres)
+  # The scene has no floor primitive: the floor plane z = 0 bounds every sphere's clearance too.
+  arm = arm_factor * radii - jnp.minimum(sdf_lib.lookup_many(problem.sdf_grid, centres), centres[..., 2])
   pairs = robot.self_collision_pairs
   gaps = jnp.linalg.norm(centres[:, pairs[:, 0]] - centres[:, pairs[:, 1]], axis=-1)
   overlap = radii[pairs[:, 0]] + radii[pairs[:, 1]] - gaps

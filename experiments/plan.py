@@ -1,0 +1,87 @@
+"""Plans every problem of a JSON Lines file and writes one plan line per problem.
+
+  python -m experiments.plan --problems P.jsonl --method classical --out R.jsonl
+
+A line that cannot be read (bad JSON, a malformed scene, a start in collision, ...) gets a plan line
+with "success": false and an "error" naming the field, and the run goes on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+import jax
+from tqdm import tqdm
+
+from envgen import scene_io
+from ptdm_jax import planner as planner_lib
+
+
+def read_problem_lines(path: str) -> list[tuple[str, scene_io.Problem | None, str | None]]:
+  """(id, problem or None, error or None) for every non-blank line of a problems file."""
+  base_dir = os.path.dirname(os.path.abspath(path))
+  out, cache = [], {}
+  with open(path) as f:
+    for number, line in enumerate(f, start=1):
+      if not line.strip():
+        continue
+      fallback_id = f"line{number}"
+      try:
+        data = json.loads(line)
+      except json.JSONDecodeError as err:
+        out.append((fallback_id, None, f"line {number}: not valid JSON: {err.msg}"))
+        continue
+      pid = str(data.get("id", fallback_id)) if isinstance(data, dict) else fallback_id
+      try:
+        out.append((pid, scene_io.problem_from_dict(data, base_dir, scene_cache=cache), None))
+      except ValueError as err:
+        out.append((pid, None, f"line {number}: {err}"))
+  return out
+
+
+def main(argv: list[str] | None = None) -> int:
+  parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+  parser.add_argument("--problems", required=True, help="problems file (JSON Lines)")
+  parser.add_argument("--method", default="classical", help=f"one of {sorted(planner_lib.METHODS)}")
+  parser.add_argument("--out", required=True, help="plans file to write (JSON Lines)")
+  parser.add_argument("--batch-size", type=int, default=8, help="problems planned together in one call")
+  args = parser.parse_args(argv)
+  if args.batch_size < 1:
+    parser.error("--batch-size must be >= 1")
+  try:
+    planner = planner_lib.Planner(args.method)
+  except ValueError as err:
+    parser.error(str(err))
+  entries = read_problem_lines(args.problems)
+  # Plans are kept by line position, so repeated ids do not overwrite each other.
+  good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]
+  plans: list[dict | None] = [None if err is None else {"id": pid, "method": args.method, "success": False,
+                                                        "plan_time_ms": 0.0, "error": err}
+                              for pid, _, err in entries]
+  print(f"{len(entries)} problems, {len(good)} readable, method {args.method}, device {jax.devices()[0]}",
+        file=sys.stderr)
+  with tqdm(total=len(good), unit="plan", file=sys.stderr) as bar:
+    for begin in range(0, len(good), args.batch_size):
+      chunk = good[begin:begin + args.batch_size]
+      # Pad the last batch by repeating its first problem, so every batch has one compiled shape.
+      padded = chunk + [chunk[0]] * (args.batch_size - len(chunk))
+      outputs = planner.plan([p.scene for _, p in padded], [p.start for _, p in padded],
+                             [p.goal for _, p in padded], ids=[p.id for _, p in padded])
+      for (k, _), out in zip(chunk, outputs):
+        plans[k] = out.to_json()
+      successes = sum(plans[k]["success"] for k, _ in good[:begin + len(chunk)])
+      bar.update(len(chunk))
+      bar.set_postfix(success=f"{successes}/{begin + len(chunk)}")
+  with open(args.out, "w") as f:
+    for plan in plans:
+      f.write(json.dumps(plan) + "\n")
+  solved = sum(1 for p in plans if p["success"])
+  print(f"wrote {args.out}: {solved}/{len(entries)} solved", file=sys.stderr)
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())

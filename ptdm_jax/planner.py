@@ -1,0 +1,158 @@
+"""One planning API for every method: problems in, validated trajectories with timings out.
+
+A method turns a batch of prepared problems (scene, start, goal, distance grids) into optimised
+trajectories on the device; the planner then samples each at `dt`, confirms it with the MJX referee
+(whole body against the scene, self-collision) and reports the planner's own verdict.
+
+Planning time (T.P.) covers the method's device work (network, optimisation) and the referee's
+confirmation, after compilation, with `block_until_ready`. Building the scene's SDF grids and point
+cloud (the map) is preparation and is not counted, as in the paper, where the map is given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ptdm_jax import classical
+from ptdm_jax import robot as robot_lib
+from ptdm_jax import scene as scene_lib
+from ptdm_jax import sdf as sdf_lib
+from ptdm_jax import trajectory as traj_lib
+from ptdm_jax import trajopt
+from ptdm_jax import validate
+
+DT = 0.01
+
+
+@dataclasses.dataclass
+class PlanOutput:
+  """One problem's plan, in the plan file's fields (design.md)."""
+
+  id: str
+  method: str
+  success: bool
+  plan_time_ms: float
+  duration_s: float | None = None
+  dt: float = DT
+  states: np.ndarray | None = None  # (M, 10) every dt from 0 to the duration
+  error: str | None = None
+  info: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+  def to_json(self) -> dict[str, Any]:
+    out = {"id": self.id, "method": self.method, "success": bool(self.success),
+           "plan_time_ms": round(float(self.plan_time_ms), 3)}
+    if self.error is not None:
+      out["error"] = self.error
+    if self.states is not None:
+      out["duration_s"] = round(float(self.duration_s), 6)
+      out["dt"] = self.dt
+      out["states"] = [[round(float(v), 7) for v in row] for row in self.states]
+    out.update(self.info)
+    return out
+
+
+def capacity_bucket(counts: tuple[int, int, int]) -> tuple[int, int, int]:
+  """Power-of-two slot counts: scenes padded to them share compiled planners."""
+  return tuple(1 << max(0, int(n) - 1).bit_length() for n in counts)
+
+
+def pad_scene(scene: scene_lib.Scene, capacity: tuple[int, int, int]) -> scene_lib.Scene:
+  """Re-pads a host scene to `capacity` slots (at least its real counts)."""
+  host = jax.tree.map(np.asarray, scene)
+  boxes = [(host.box_center[i], host.box_size[i], host.box_yaw[i]) for i in np.nonzero(host.box_mask)[0]]
+  spheres = [(host.sphere_center[i], host.sphere_radius[i]) for i in np.nonzero(host.sphere_mask)[0]]
+  cylinders = [(host.cylinder_center[i], host.cylinder_axis[i], host.cylinder_radius[i], host.cylinder_height[i])
+               for i in np.nonzero(host.cylinder_mask)[0]]
+  return scene_lib.make_scene(boxes, spheres, cylinders, capacity, host.bounds_min, host.bounds_max)
+
+
+def prepare(scene: scene_lib.Scene, start: jax.Array, goal: jax.Array) -> trajopt.PlanningProblem:
+  """The device-side problem: boundary states and the scene's 3-D and planar distance grids."""
+  return trajopt.PlanningProblem(start, goal, sdf_lib.build_sdf_grid(scene), sdf_lib.build_base_grid(scene))
+
+
+class Method:
+  """A planning method: `solve(problems)` maps a batch of PlanningProblems to optimiser results."""
+
+  name: str
+
+  def solve(self, problems: trajopt.PlanningProblem) -> tuple[trajopt.Result, trajopt.Candidate]:
+    raise NotImplementedError
+
+
+class ClassicalMethod(Method):
+  """Geodesic routes + arm seeds + vmapped optimisation (`ptdm_jax.classical`)."""
+
+  name = "classical"
+
+  def __init__(self, config: classical.ClassicalConfig = classical.ClassicalConfig()):
+    self.config = config
+    self._solve = jax.jit(jax.vmap(classical.plan, (0, None)), static_argnums=1)
+
+  def solve(self, problems):
+    out = self._solve(problems, self.config)
+    return out.result, out.candidates
+
+
+METHODS: dict[str, Callable[..., Method]] = {"classical": ClassicalMethod}
+
+
+def make_method(name: str, **kwargs) -> Method:
+  if name not in METHODS:
+    raise ValueError(f"method: unknown {name!r}; valid methods are {sorted(METHODS)}")
+  return METHODS[name](**kwargs)
+
+
+class Planner:
+  """Plans batches of problems with one method; compiled once per (capacity bucket, batch size)."""
+
+  def __init__(self, method: str | Method = "classical", dt: float = DT, **method_kwargs):
+    self.method = make_method(method, **method_kwargs) if isinstance(method, str) else method
+    self.dt = dt
+    self._prepare = jax.jit(jax.vmap(prepare))
+    self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
+
+  def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
+    """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
+    n = len(scenes)
+    ids = [str(i) for i in range(n)] if ids is None else [str(i) for i in ids]
+    starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
+    goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
+    counts = np.max(np.array([s.counts() for s in scenes]), axis=0)
+    capacity = capacity_bucket(tuple(int(c) for c in counts))
+    batch = scene_lib.stack_scenes([pad_scene(s, capacity) for s in scenes])
+    problems = jax.block_until_ready(self._prepare(batch, jnp.asarray(starts), jnp.asarray(goals)))
+    referee = validate.make_referee(capacity)
+
+    begin = time.perf_counter()
+    result, candidates = self.method.solve(problems)
+    trajectories = jax.block_until_ready(self._best(result, candidates, problems))
+    solve_time = time.perf_counter() - begin
+
+    outputs = []
+    success = np.asarray(result.success)
+    for i in range(n):
+      begin = time.perf_counter()
+      traj = jax.tree.map(lambda x: x[i], trajectories)
+      states = traj_lib.states_every(traj, self.dt) if np.isfinite(float(traj.duration)) else None
+      verdict, reason = bool(success[i]), None if success[i] else "no candidate passed the optimiser's acceptance test"
+      if verdict:
+        scene_hit, self_hit = referee.check(scene_lib.index_scene(batch, i), states, check_limits=False)
+        if np.any(scene_hit) or np.any(self_hit):
+          verdict = False
+          reason = ("the referee found a collision with the scene" if np.any(scene_hit)
+                    else "the referee found a self-collision")
+      confirm_time = time.perf_counter() - begin
+      outputs.append(PlanOutput(
+          id=ids[i], method=self.method.name, success=verdict,
+          plan_time_ms=1e3 * (solve_time / n + confirm_time),
+          duration_s=float(traj.duration) if states is not None else None,
+          dt=self.dt, states=states if verdict else None,
+          info={"iterations": int(np.asarray(result.iterations)[i])} | ({} if verdict else {"failure": reason})))
+    return outputs

@@ -1,0 +1,68 @@
+"""The plan command end to end: readable problems are planned, unreadable lines get an error line."""
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from envgen import scene_io
+from experiments import plan as plan_command
+from ptdm_jax import robot
+from ptdm_jax import scene as scene_lib
+
+Q0 = [0.0] * 7
+
+
+def _independent_check(scene, states, dt):
+  """Limits by finite differences and collisions by the exact scene SDF, written apart from the planner."""
+  states = np.asarray(states)
+  vel = np.diff(states, axis=0) / dt
+  acc = np.diff(vel, axis=0) / dt
+  heading = np.stack([np.cos(states[:-1, 2]), np.sin(states[:-1, 2])], axis=1)
+  forward = np.sum(vel[:, :2] * heading, axis=1)
+  r = robot.DDMOMA
+  assert np.max(np.abs(forward) / r.max_speed + np.abs(vel[:, 2]) / r.max_yaw_rate) <= 1.02
+  assert np.max(np.abs(np.diff(forward) / dt)) <= r.max_accel * 1.05
+  assert np.max(np.abs(vel[:, 3:])) <= r.max_joint_speed * 1.02
+  assert np.max(np.abs(acc[:, 3:])) <= r.max_joint_accel * 1.05
+  assert np.all(np.abs(states[:, 3:]) <= np.asarray(r.joint_limits) + 1e-4)
+  centres = jax.vmap(robot.sphere_centres)(jnp.asarray(states, jnp.float32))
+  clearance = jax.vmap(jax.vmap(scene_lib.scene_sdf, (None, 0)), (None, 0))(scene, centres)
+  assert np.min(np.asarray(clearance) - np.asarray(r.sphere_radius)) > 0.0
+  assert np.min(np.asarray(centres[..., 2]) - np.asarray(r.sphere_radius)) > 0.0
+  base = jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, jnp.asarray(states[:, :2], jnp.float32), r.base_height)
+  assert np.min(base) > r.base_radius
+
+
+def test_plan_command_writes_checked_plans_and_error_lines(tmp_path):
+  scene = scene_lib.make_scene(boxes=scene_lib.room_walls() + [((0.0, 0.0, 0.6), (1.0, 2.0, 1.2), 0.0)],
+                               capacity=(8, 1, 1))
+  scene_io.write_scene(tmp_path / "room.json", scene)
+  lines = [
+      {"id": "around", "scene_file": "room.json", "start": [-2.5, 0.0, 0.0] + Q0, "goal": [2.5, 0.2, 0.0] + Q0},
+      {"id": "bad-length", "scene_file": "room.json", "start": [0.0] * 9, "goal": [2.5, 0.2, 0.0] + Q0},
+      {"id": "in-box", "scene_file": "room.json", "start": [0.0, 0.0, 0.0] + Q0, "goal": [2.5, 0.2, 0.0] + Q0},
+      {"id": "straight", "scene_file": "room.json", "start": [-3.0, 3.0, 0.0] + Q0, "goal": [3.0, 3.0, 0.0] + Q0,
+       "family": "test"},
+  ]
+  problems = tmp_path / "problems.jsonl"
+  problems.write_text("\n".join(json.dumps(l) for l in lines) + "\nnot json\n")
+  out = tmp_path / "plans.jsonl"
+  assert plan_command.main(["--problems", str(problems), "--method", "classical", "--out", str(out),
+                            "--batch-size", "2"]) == 0
+  plans = [json.loads(l) for l in out.read_text().splitlines()]
+  assert [p["id"] for p in plans] == ["around", "bad-length", "in-box", "straight", "line5"]
+  by_id = {p["id"]: p for p in plans}
+  for pid in ("around", "straight"):
+    p = by_id[pid]
+    assert p["success"], p
+    assert p["method"] == "classical" and p["plan_time_ms"] > 0
+    states = np.asarray(p["states"])
+    assert abs(len(states) - (p["duration_s"] / p["dt"] + 1)) <= 1
+    np.testing.assert_allclose(states[0], lines[0 if pid == "around" else 3]["start"], atol=1e-5)
+    np.testing.assert_allclose(states[-1, :2], lines[0 if pid == "around" else 3]["goal"][:2], atol=0.011)
+    _independent_check(scene, states, p["dt"])
+  assert not by_id["bad-length"]["success"] and "start" in by_id["bad-length"]["error"]
+  assert not by_id["in-box"]["success"] and "collision" in by_id["in-box"]["error"]
+  assert not by_id["line5"]["success"] and "JSON" in by_id["line5"]["error"]
