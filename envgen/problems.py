@@ -56,15 +56,8 @@ def state_clearances(scene: scene_lib.Scene, state: jax.Array,
   base = scene_lib.base_sdf(scene, state[:2], robot.base_height) - robot.base_radius
   arm = jnp.min(jax.vmap(scene_lib.scene_sdf, (None, 0))(scene, centres) - radii)
 
-  pairs = robot.self_collision_pairs
-  gaps = geometry.safe_norm(centres[pairs[:, 0]] - centres[pairs[:, 1]]) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
-  self_clearance = jnp.min(gaps)
-
-  first = robot.first_chassis_checked_sphere
-  chassis_top = robot.base_height + robot.chassis_margin
-  above = centres[first:, 2] - radii[first:] - chassis_top
-  radial = geometry.safe_norm(centres[first:, :2] - state[None, :2]) - robot.base_radius - radii[first:]
-  chassis = jnp.min(jnp.maximum(above, radial))
+  gaps, chassis = robot_lib.self_clearances(state, robot)
+  self_clearance, chassis = jnp.min(gaps), jnp.min(chassis)
 
   to_faces = jnp.concatenate([centres - scene.bounds_min, scene.bounds_max - centres], axis=1)  # (12, 6)
   room = jnp.min(to_faces - radii[:, None])

@@ -74,7 +74,7 @@ def pad_scene(scene: scene_lib.Scene, capacity: tuple[int, int, int]) -> scene_l
 
 def prepare(scene: scene_lib.Scene, start: jax.Array, goal: jax.Array) -> trajopt.PlanningProblem:
   """The device-side problem: boundary states and the scene's 3-D and planar distance grids."""
-  return trajopt.PlanningProblem(start, goal, sdf_lib.build_sdf_grid(scene), sdf_lib.build_base_grid(scene))
+  return trajopt.PlanningProblem(start, goal, scene, sdf_lib.build_sdf_grid(scene), sdf_lib.build_base_grid(scene))
 
 
 class Method:

@@ -19,6 +19,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ptdm_jax import geometry
+
 STATE_DIM = 10
 PATH_STATE_DIM = 11
 NUM_JOINTS = 7
@@ -133,6 +135,23 @@ def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints
 def sphere_centres(state: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
   """(12, 3) world-frame collision-sphere centres of one state."""
   return forward_kinematics(state, robot).sphere_centres
+
+
+def self_clearances(state: jax.Array, robot: RobotSpec = DDMOMA) -> tuple[jax.Array, jax.Array]:
+  """Self-collision clearances of one state (m); the state is self-collision-free iff all are >= 0.
+
+  Returns (pair_gaps (P,), chassis (12 - first_chassis_checked_sphere,)): for each checked sphere pair
+  the distance between surfaces; for each checked sphere the larger of its height above the chassis
+  top (+ margin) and its distance outside the chassis radius, the rule of the robot's reference sheet.
+  """
+  centres = sphere_centres(state, robot)
+  radii = sphere_radii(robot)
+  pairs = robot.self_collision_pairs
+  gaps = geometry.safe_norm(centres[pairs[:, 0]] - centres[pairs[:, 1]]) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
+  first = robot.first_chassis_checked_sphere
+  above = centres[first:, 2] - radii[first:] - (robot.base_height + robot.chassis_margin)
+  radial = geometry.safe_norm(centres[first:, :2] - state[None, :2]) - robot.base_radius - radii[first:]
+  return gaps, jnp.maximum(above, radial)
 
 
 def sphere_radii(robot: RobotSpec = DDMOMA) -> jax.Array:

@@ -18,9 +18,9 @@ import optax
 from flax import struct
 
 from ptdm_jax import robot as robot_lib
+from ptdm_jax import scene as scene_lib
 from ptdm_jax import sdf as sdf_lib
 from ptdm_jax import trajectory as traj_lib
-from ptdm_jax.geometry import cylinder_sdf
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,7 +29,7 @@ class TrajOptConfig:
 
   num_pieces: int = 16
   samples_per_piece: int = 6  # penalty samples per spline piece
-  check_samples_per_piece: int = 12  # denser samples for the acceptance test
+  check_samples_per_piece: int = 16  # denser samples for the acceptance test
   max_iterations: int = 300
   check_every: int = 10  # iterations between acceptance tests and multiplier updates
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
@@ -42,14 +42,21 @@ class TrajOptConfig:
   w_coupling: float = 3e4
   w_accel: float = 3e4
   w_joint_dynamics: float = 3e4
-  w_collision: float = 5e5
+  w_collision: float = 2e6
   w_joint_limits: float = 5e3
-  smooth_width: float = 0.02  # width of the cubic start of the smoothed ReLU
+  smooth_width: float = 0.01  # width of the cubic start of the smoothed ReLU
   # Penalties aim slightly inside the limits so the optimum lands within the acceptance tolerance.
-  limit_margin: float = 0.01
+  limit_margin: float = 0.025
   limit_tolerance: float = 0.01  # acceptance: dynamic limits may be exceeded by 1 %
-  base_clearance_factor: float = 1.05  # 2-D field >= 1.05 base radius
-  arm_clearance_factor: float = 1.1  # 3-D field >= 1.1 sphere radius
+  base_clearance_factor: float = 1.05  # 2-D field >= 1.05 base radius (+ grid_margin)
+  arm_clearance_factor: float = 1.1  # 3-D field >= 1.1 sphere radius (+ grid_margin)
+  # The grids' interpolation error reaches ~2-3 cm near edges and corners at 0.1 m cells; the cost keeps
+  # this much extra clearance so the exact acceptance test (and the referee) agree with it.
+  grid_margin: float = 0.03
+  # Acceptance: exact clearance at the dense samples must exceed this, covering motion between samples.
+  exact_margin: float = 0.003
+  # Self-collision slack in the cost; below the 3.5 mm fixed gap of spheres 5 and 7, which no joint changes.
+  self_margin: float = 0.003
   goal_tolerance: float = 0.01  # final base xy within 1 cm
   penalty_init: float = 1e3  # augmented-Lagrangian weight of the final-position equality
   penalty_growth: float = 2.0
@@ -64,10 +71,15 @@ class TrajOptConfig:
 
 @struct.dataclass
 class PlanningProblem:
-  """What the optimiser needs of one task: boundary states and the scene's distance grids."""
+  """What the optimiser needs of one task: boundary states, the scene and its distance grids.
+
+  The cost reads the grids (cheap, smooth); the acceptance test reads the exact scene geometry, so a
+  trajectory is never accepted on the strength of the grids' interpolation error.
+  """
 
   start: jax.Array  # (10,)
   goal: jax.Array  # (10,)
+  scene: scene_lib.Scene
   sdf_grid: sdf_lib.SdfGrid  # 3-D field for the arm
   base_grid: sdf_lib.SdfGrid  # 2-D field for the base
 
@@ -120,12 +132,17 @@ class Violations(NamedTuple):
   joint_limits: jax.Array  # (K, 7)
   base_clearance: jax.Array  # (K,) metres short of the required base clearance
   arm_clearance: jax.Array  # (K, 12) metres short of the required sphere clearance
-  self_collision: jax.Array  # (K, P + S) metres of overlap (pairs, then spheres vs chassis)
+  self_collision: jax.Array  # (K, P + S) metres short of self clearance (pairs, then spheres vs chassis)
 
 
-def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_factor: float, arm_factor: float,
-               robot: robot_lib.RobotSpec) -> Violations:
-  """Constraint values at every sample of a trajectory."""
+def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target: float, arm_factor: float,
+               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec, exact: bool = False) -> Violations:
+  """Constraint values at every sample of a trajectory.
+
+  base_target: required planar base clearance (m); arm spheres need arm_factor * r + arm_margin;
+  self-collision clearances (`robot.self_clearances`) need self_margin.
+  exact: measure distances on the scene's primitives instead of the grids.
+  """
   v, w = samples.vel[:, traj_lib.ARC], samples.vel[:, traj_lib.YAW]
   acc = samples.acc[:, :2] / jnp.array([robot.max_accel, robot.max_yaw_accel])
   coupling = _smooth_abs(v) / robot.max_speed + _smooth_abs(w) / robot.max_yaw_rate - 1.0
@@ -133,26 +150,22 @@ def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_factor:
   joint_accel = _smooth_abs(samples.acc[:, 2:]) / robot.max_joint_accel - 1.0
   joint_limits = jnp.abs(samples.states[:, 3:]) / jnp.asarray(robot.joint_limits) - 1.0
 
-  base = base_factor * robot.base_radius - sdf_lib.lookup_many(problem.base_grid, samples.states[:, :2])
   centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, robot)  # (K, 12, 3)
+  if exact:
+    base_distance = jax.vmap(scene_lib.base_sdf, (None, 0, None))(problem.scene, samples.states[:, :2],
+                                                                 robot.base_height)
+    arm_distance = jax.vmap(jax.vmap(scene_lib.scene_sdf, (None, 0)), (None, 0))(problem.scene, centres)
+  else:
+    base_distance = sdf_lib.lookup_many(problem.base_grid, samples.states[:, :2])
+    arm_distance = sdf_lib.lookup_many(problem.sdf_grid, centres)
+  base = base_target - base_distance
   radii = jnp.asarray(robot.sphere_radius)
   # The scene has no floor primitive: the floor plane z = 0 bounds every sphere's clearance too.
-  arm = arm_factor * radii - jnp.minimum(sdf_lib.lookup_many(problem.sdf_grid, centres), centres[..., 2])
-  pairs = robot.self_collision_pairs
-  gaps = jnp.linalg.norm(centres[:, pairs[:, 0]] - centres[:, pairs[:, 1]], axis=-1)
-  overlap = radii[pairs[:, 0]] + radii[pairs[:, 1]] - gaps
-  chassis_height = robot.base_height + robot.chassis_margin
-  checked = slice(robot.first_chassis_checked_sphere, None)
-
-  def chassis_overlap(state, c):
-    centre = jnp.array([state[0], state[1], 0.5 * chassis_height])
-    d = jax.vmap(cylinder_sdf, (0, None, None, None, None))(
-        c[checked], centre, jnp.array([0.0, 0.0, 1.0]), robot.base_radius, chassis_height)
-    return radii[checked] - d
-
-  chassis = jax.vmap(chassis_overlap)(samples.states, centres)
+  arm = arm_factor * radii + arm_margin - jnp.minimum(arm_distance, centres[..., 2])
+  gaps, chassis = jax.vmap(robot_lib.self_clearances, (0, None))(samples.states, robot)
+  self_collision = self_margin - jnp.concatenate([gaps, chassis], axis=1)
   return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, base, arm,
-                    jnp.concatenate([overlap, chassis], axis=1))
+                    self_collision)
 
 
 def objective(params: Params, multiplier: jax.Array, penalty: jax.Array, candidate: Candidate,
@@ -161,7 +174,8 @@ def objective(params: Params, multiplier: jax.Array, penalty: jax.Array, candida
   traj = build_trajectory(params, candidate, problem)
   intervals = config.num_pieces * config.samples_per_piece
   samples = traj_lib.sample_uniform(traj, intervals)
-  viol = violations(samples, problem, config.base_clearance_factor, config.arm_clearance_factor, config.robot)
+  viol = violations(samples, problem, config.base_clearance_factor * config.robot.base_radius + config.grid_margin,
+                    config.arm_clearance_factor, config.grid_margin, config.self_margin, config.robot)
   dt = traj.duration / intervals
   m, width = config.limit_margin, config.smooth_width
 
@@ -182,8 +196,8 @@ class Assessment(NamedTuple):
   feasible: jax.Array  # bool
   duration: jax.Array  # s
   worst_limit_ratio: jax.Array  # max over dynamic and joint limits of |value| / limit
-  min_base_clearance: jax.Array  # m, 2-D field minus the base radius
-  min_arm_clearance: jax.Array  # m, 3-D field minus each sphere's radius
+  min_base_clearance: jax.Array  # m, exact planar distance minus base radius and exact_margin
+  min_arm_clearance: jax.Array  # m, exact distance minus each sphere's radius and exact_margin
   max_self_overlap: jax.Array  # m
   goal_error: jax.Array  # m
 
@@ -192,7 +206,8 @@ def assess(params: Params, candidate: Candidate, problem: PlanningProblem, confi
   """Acceptance test on dense samples: limits within tolerance, no contact on the grids, goal reached."""
   traj = build_trajectory(params, candidate, problem)
   samples = traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
-  viol = violations(samples, problem, 1.0, 1.0, config.robot)
+  viol = violations(samples, problem, config.robot.base_radius + config.exact_margin, 1.0, config.exact_margin,
+                    0.0, config.robot, exact=True)
   worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
                                    viol.joint_accel.max(), viol.joint_limits.max()]))
   goal_error = jnp.linalg.norm(samples.states[-1, :2] - problem.goal[:2])

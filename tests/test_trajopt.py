@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from jax.test_util import check_grads
 
-from ptdm_jax import classical, robot, sdf, trajectory, trajopt
+from ptdm_jax import classical, planner, robot, trajectory, trajopt
 from ptdm_jax import scene as scene_lib
 
 CAPACITY = (8, 1, 1)
@@ -21,8 +21,7 @@ Q0 = [0.0] * 7
 
 def _problem(boxes, start, goal):
   scene = scene_lib.make_scene(boxes=scene_lib.room_walls() + boxes, capacity=CAPACITY)
-  return scene, trajopt.PlanningProblem(jnp.asarray(start, jnp.float32), jnp.asarray(goal, jnp.float32),
-                                        sdf.build_sdf_grid(scene), sdf.build_base_grid(scene))
+  return scene, planner.prepare(scene, jnp.asarray(start, jnp.float32), jnp.asarray(goal, jnp.float32))
 
 
 @functools.cache

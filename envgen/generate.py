@@ -1,0 +1,157 @@
+"""Expert data engine: scenes, problems and classical-planner trajectories, MJX-validated, as shards.
+
+  python -m envgen.generate --config=cuboids --num 10000 --out data/cuboids
+
+Work is split into chunks of `--batch` scenes (one problem each); chunk c is fully determined by
+(seed, c), so a stopped run resumes at the first chunk without a shard and regenerates nothing. Scene
+generation, problem sampling, grid building, planning, dense sampling and the referee all run on the
+device in batched calls. Each chunk's valid samples go to one shard, written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import dataclasses
+import json
+import os
+import sys
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from tqdm import tqdm
+
+from envgen import families
+from envgen import problems as problems_lib
+from ptdm_jax import classical
+from ptdm_jax import data as data_lib
+from ptdm_jax import planner as planner_lib
+from ptdm_jax import trajectory as traj_lib
+from ptdm_jax import trajopt
+from ptdm_jax import validate
+
+PATH_POINTS = 64
+REJECT_REASONS = ("no_problem", "no_route", "optimizer", "too_long", "referee")
+
+
+@dataclasses.dataclass(frozen=True)
+class EngineConfig:
+  batch: int = 64  # scenes (one problem each) per chunk
+  check_dt: float = 0.02  # referee sampling step (s)
+  max_duration: float = 30.0  # longer trajectories are rejected (s)
+  classical: classical.ClassicalConfig = classical.ClassicalConfig()
+
+  @property
+  def check_steps(self) -> int:
+    return int(np.ceil(self.max_duration / self.check_dt))
+
+
+def _chunk_on_device(key: jax.Array, family_config, config: EngineConfig):
+  """Everything of one chunk that runs on the device; returns arrays with a leading batch axis."""
+  k_scene, k_problem = jax.random.split(key)
+  scenes = jax.vmap(families.generate, (0, None))(jax.random.split(k_scene, config.batch), family_config)
+  starts, goals, ok = jax.vmap(problems_lib.sample_problem)(jax.random.split(k_problem, config.batch), scenes)
+  problems = jax.vmap(planner_lib.prepare)(scenes, starts, goals)
+  out = jax.vmap(classical.plan, (0, None))(problems, config.classical)
+  trajectories = jax.vmap(trajopt.best_trajectory)(out.result, out.candidates, problems)
+  dense = jax.vmap(traj_lib.states_at_steps, (0, None, None))(trajectories, config.check_dt, config.check_steps)
+  paths = jax.vmap(traj_lib.resample_by_arc_length, (0, None))(dense, PATH_POINTS)
+  return dict(scenes=scenes, starts=starts, goals=goals, problem_ok=ok, route_ok=jnp.any(out.routes.valid, -1),
+              solved=out.result.success, duration=trajectories.duration, dense=dense, paths=paths)
+
+
+class Engine:
+  """Compiled chunk generator of one family; `run` writes shards until `num` valid samples exist."""
+
+  def __init__(self, family: str, config: EngineConfig = EngineConfig(), seed: int = 0):
+    self.family = family
+    self.family_config = families.family_config(family)
+    self.config = config
+    self.seed = seed
+    self._device_chunk = jax.jit(_chunk_on_device, static_argnums=2)
+    self.rejects = collections.Counter()
+
+  def chunk(self, index: int) -> data_lib.Shard:
+    """The valid samples of chunk `index` (deterministic in (seed, index))."""
+    key = jax.random.fold_in(jax.random.key(self.seed), index)
+    out = jax.device_get(self._device_chunk(key, self.family_config, self.config))
+    ok = out["problem_ok"].copy()
+    self.rejects["no_problem"] += int(np.sum(~ok))
+    for reason, passed in (("no_route", out["route_ok"]), ("optimizer", out["solved"]),
+                           ("too_long", out["duration"] <= self.config.max_duration)):
+      self.rejects[reason] += int(np.sum(ok & ~passed))
+      ok &= passed
+    if np.any(ok):
+      keep = np.nonzero(ok)[0]
+      scenes = jax.tree.map(lambda x: x[keep], out["scenes"])
+      referee = validate.make_referee(tuple(out["scenes"].capacity))
+      scene_hit, self_hit = referee.check(scenes, out["dense"][keep], check_limits=False)
+      clean = ~np.any(np.asarray(scene_hit) | np.asarray(self_hit), axis=1)
+      self.rejects["referee"] += int(np.sum(~clean))
+      ok[keep[~clean]] = False
+    keep = np.nonzero(ok)[0]
+    return data_lib.Shard(
+        scenes=jax.tree.map(lambda x: np.asarray(x[keep]), out["scenes"]),
+        start=out["starts"][keep].astype(np.float32), goal=out["goals"][keep].astype(np.float32),
+        path=out["paths"][keep].astype(np.float32), duration=out["duration"][keep].astype(np.float32),
+        expert=np.array(["classical"] * len(keep)),
+        problem_id=np.array([f"{self.family}-{self.seed}-{index}-{i}" for i in keep]))
+
+  def run(self, num: int, out_dir: str, progress: bool = True) -> dict:
+    """Writes shards into `out_dir` until at least `num` valid samples exist; resumes from existing shards."""
+    os.makedirs(out_dir, exist_ok=True)
+    meta_path = os.path.join(out_dir, "engine.json")
+    meta = {"family": self.family, "seed": self.seed, "batch": self.config.batch, "check_dt": self.config.check_dt}
+    if os.path.exists(meta_path):
+      with open(meta_path) as f:
+        previous = json.load(f)
+      if {k: previous.get(k) for k in meta} != meta:
+        raise ValueError(f"{out_dir}: holds a run with settings {previous}, not {meta}; use another --out")
+    else:
+      with open(meta_path, "w") as f:
+        json.dump(meta, f)
+    have = {os.path.basename(p): len(data_lib.read_shard(p)) for p in data_lib.shard_files(out_dir)}
+    total = sum(have.values())
+    index, started, made = 0, time.perf_counter(), 0
+    with tqdm(total=num, initial=min(total, num), unit="traj", disable=not progress, file=sys.stderr) as bar:
+      while total < num:
+        path = data_lib.shard_path(out_dir, index)
+        if os.path.basename(path) not in have:
+          shard = self.chunk(index)
+          data_lib.write_shard(path, shard)
+          total += len(shard)
+          made += len(shard)
+          bar.update(min(len(shard), max(0, num - bar.n)))
+          rate = made / (time.perf_counter() - started)
+          bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
+        index += 1
+    elapsed = time.perf_counter() - started
+    summary = {"family": self.family, "valid": total, "generated_now": made, "seconds": elapsed,
+               "valid_per_second": made / elapsed if elapsed > 0 else None,
+               "rejects": {r: self.rejects[r] for r in REJECT_REASONS}, "device": str(jax.devices()[0])}
+    data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+  parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+  parser.add_argument("--config", required=True, help=f"scene family: one of {sorted(families.FAMILIES)}")
+  parser.add_argument("--num", type=int, required=True, help="valid expert samples to have in --out")
+  parser.add_argument("--out", required=True, help="dataset folder (shards are added; a stopped run resumes)")
+  parser.add_argument("--batch", type=int, default=EngineConfig.batch, help="scenes per device call")
+  parser.add_argument("--seed", type=int, default=0)
+  args = parser.parse_args(argv)
+  try:
+    engine = Engine(args.config, EngineConfig(batch=args.batch), seed=args.seed)
+  except ValueError as err:
+    parser.error(str(err))
+  print(f"family {args.config}, device {jax.devices()[0]}, batch {args.batch}, seed {args.seed}", file=sys.stderr)
+  summary = engine.run(args.num, args.out)
+  print(json.dumps(summary, indent=1))
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())

@@ -1,0 +1,61 @@
+"""Foundation throughput: scenes + SDF grids per second, FK states per second, MJX-validated states per second.
+
+  python -m experiments.bench_foundation [--scene-batch 1024] [--fk-batch 100000] [--referee-states 4096]
+
+Writes results/foundation_<device>.json (device, seed, medians).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import jax
+import jax.numpy as jnp
+
+from envgen import families
+from ptdm_jax import benchmarking, robot, sdf, validate
+
+
+def scenes_with_grids(keys, config):
+  """Scenes of one family with their 3-D and planar distance grids, for a batch of keys."""
+  scenes = jax.vmap(families.generate, (0, None))(keys, config)
+  return scenes, jax.vmap(sdf.build_sdf_grid)(scenes).values, jax.vmap(sdf.build_base_grid)(scenes).values
+
+
+def main(argv=None) -> int:
+  parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+  parser.add_argument("--scene-batch", type=int, default=1024)
+  parser.add_argument("--fk-batch", type=int, default=100_000)
+  parser.add_argument("--referee-states", type=int, default=4096)
+  parser.add_argument("--repeats", type=int, default=5)
+  parser.add_argument("--seed", type=int, default=0)
+  parser.add_argument("--families", default=",".join(families.FAMILIES))
+  args = parser.parse_args(argv)
+  print(f"device: {benchmarking.device_name()}", file=sys.stderr)
+  result = {"seed": args.seed, "scene_batch": args.scene_batch, "fk_batch": args.fk_batch,
+            "referee_states": args.referee_states, "scenes_with_grids_per_s": {}}
+
+  fn = jax.jit(scenes_with_grids)
+  for name in args.families.split(","):
+    config = families.family_config(name)
+    keys = jax.random.split(jax.random.key(args.seed), args.scene_batch)
+    seconds = benchmarking.median_seconds(lambda: fn(keys, config), repeats=args.repeats)
+    result["scenes_with_grids_per_s"][name] = args.scene_batch / seconds
+    print(f"{name}: {args.scene_batch / seconds:,.0f} scenes + SDF grids / s", file=sys.stderr)
+
+  states = robot.random_states(jax.random.key(args.seed), args.fk_batch)
+  fk = jax.jit(jax.vmap(robot.sphere_centres))
+  seconds = benchmarking.median_seconds(lambda: fk(states), repeats=args.repeats)
+  result["fk_states_per_s"] = args.fk_batch / seconds
+  print(f"FK: {args.fk_batch / seconds:,.0f} states / s", file=sys.stderr)
+
+  result["referee_states_per_s"] = validate.benchmark_referee(args.referee_states, seed=args.seed,
+                                                              repeats=args.repeats)
+  path = benchmarking.write_result("foundation", result)
+  print(f"wrote {path}", file=sys.stderr)
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())

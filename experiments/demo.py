@@ -1,0 +1,72 @@
+"""Demo on built-in problems: one held-out problem per scene family, planned by the classical planner.
+
+  python -m experiments.demo [--out demo_out]
+
+Writes the problems, the plans (design.md formats) and a top-view picture of each plan to --out.
+The learned planner (PTDM) is not built yet; this runs the classical planner it will be compared with.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+import jax
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from envgen import heldout, scene_io  # noqa: E402
+from ptdm_jax import benchmarking, robot, sdf  # noqa: E402
+from ptdm_jax import planner as planner_lib  # noqa: E402
+
+
+def draw(ax, problem, plan):
+  grid = sdf.build_base_grid(problem.scene)
+  arm = sdf.build_sdf_grid(problem.scene)
+  lo, hi = np.asarray(problem.scene.bounds_min), np.asarray(problem.scene.bounds_max)
+  extent = [lo[0], hi[0], lo[1], hi[1]]
+  ax.imshow(np.min(np.asarray(arm.values), axis=2).T < 0, origin="lower", extent=extent, cmap="Greys", alpha=0.6)
+  ax.contour(np.asarray(grid.values).T, levels=[robot.DDMOMA.base_radius], extent=extent, colors="k", linewidths=0.8)
+  if plan.states is not None:
+    ax.plot(plan.states[:, 0], plan.states[:, 1], "b-", lw=2)
+  ax.plot(*problem.start[:2], "go", ms=8)
+  ax.plot(*problem.goal[:2], "r*", ms=12)
+  verdict = f"{plan.duration_s:.1f} s, {plan.plan_time_ms:.0f} ms" if plan.success else "failed"
+  ax.set_title(f"{problem.extra['family']}: {verdict}")
+  ax.set_aspect("equal")
+
+
+def main(argv=None) -> int:
+  parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+  parser.add_argument("--out", default="demo_out")
+  parser.add_argument("--families", default="cuboids,mixed,indoor")
+  args = parser.parse_args(argv)
+  os.makedirs(args.out, exist_ok=True)
+  print(f"device: {benchmarking.device_name()}", file=sys.stderr)
+  planner = planner_lib.Planner("classical")
+  names = args.families.split(",")
+  problems = [heldout.heldout_problems(name, 1)[0] for name in names]
+  scene_io.write_problems(os.path.join(args.out, "problems.jsonl"), problems)
+  fig, axes = plt.subplots(1, len(problems), figsize=(5 * len(problems), 5), squeeze=False)
+  with open(os.path.join(args.out, "plans.jsonl"), "w") as f:
+    for ax, problem in zip(axes[0], problems):
+      # The first call compiles for this scene capacity; the second is the timed plan reported.
+      planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])
+      plan = planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])[0]
+      f.write(json.dumps(plan.to_json()) + "\n")
+      draw(ax, problem, plan)
+      status = f"success, {plan.duration_s:.2f} s trajectory" if plan.success else f"failed ({plan.info.get('failure')})"
+      print(f"{problem.id}: {status}, planned in {plan.plan_time_ms:.0f} ms", file=sys.stderr)
+  fig.tight_layout()
+  fig.savefig(os.path.join(args.out, "plans.png"), dpi=80)
+  print(f"wrote {args.out}/problems.jsonl, plans.jsonl, plans.png", file=sys.stderr)
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())
