@@ -2,8 +2,8 @@
 
   python -m experiments.bench_classical [--num 200] [--families cuboids,mixed,indoor] [--batch 64]
 
-Success is strict: the optimiser's acceptance test on the grids, then the MJX referee on every 0.01 s
-state (whole body against the scene and self-collision). T.P. is timed one problem at a time (batch 1).
+Success is strict: the planner's own verdict (acceptance test, exact check of every 0.01 s state), then
+the MJX referee on every 0.01 s state (whole body against the scene and self-collision), untimed. T.P. is timed one problem at a time (batch 1).
 With --batch > 1 the same problems are also planned in batches for a throughput figure (plans/s).
 Writes results/classical_<device>.json.
 """
@@ -19,6 +19,17 @@ from tqdm import tqdm
 from envgen import heldout
 from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
+from ptdm_jax import validate
+
+
+def strict_success(problem, output) -> bool:
+  """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision)."""
+  if not output.success:
+    return False
+  referee = validate.make_referee(planner_lib.capacity_bucket(problem.scene.counts()))
+  scene = planner_lib.pad_scene(problem.scene, referee.capacity)
+  scene_hit, self_hit = referee.check(scene, output.states, check_limits=False)
+  return not (np.any(scene_hit) or np.any(self_hit))
 
 
 def run_family(planner, problems, batch: int) -> dict:
@@ -33,7 +44,9 @@ def run_family(planner, problems, batch: int) -> dict:
   for o in outputs:
     if not o.success:
       failures[o.info.get("failure", "?")] = failures.get(o.info.get("failure", "?"), 0) + 1
-  row = {"problems": len(outputs), "success_rate": float(np.mean([o.success for o in outputs])),
+  strict = [strict_success(p, o) for p, o in zip(problems, outputs)]
+  row = {"problems": len(outputs), "success_rate": float(np.mean(strict)),
+         "planner_verdict_rate": float(np.mean([o.success for o in outputs])),
          "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),
          "duration_s_mean": float(np.mean(durations)) if durations.size else None, "failures": failures}
   if batch > 1:

@@ -1,12 +1,14 @@
 """One planning API for every method: problems in, validated trajectories with timings out.
 
 A method turns a batch of prepared problems (scene, start, goal, distance grids) into optimised
-trajectories on the device; the planner then samples each at `dt`, confirms it with the MJX referee
-(whole body against the scene, self-collision) and reports the planner's own verdict.
+trajectories on the device; the planner then samples each at `dt` and confirms every state, either on
+the exact scene geometry (`confirm="exact"`, the default: fast everywhere) or with the MJX referee
+(`confirm="mjx"`: whole body against the scene and self-collision in MuJoCo's collision code), and
+reports its verdict. Benchmarks always re-check plans with the MJX referee, outside the timing.
 
-Planning time (T.P.) covers the method's device work (network, optimisation) and the referee's
-confirmation, after compilation, with `block_until_ready`. Building the scene's SDF grids and point
-cloud (the map) is preparation and is not counted, as in the paper, where the map is given.
+Planning time (T.P.) covers the method's device work (network, optimisation) and the confirmation,
+after compilation, with `block_until_ready`. Building the scene's SDF grids and point cloud (the map)
+is preparation and is not counted, as in the paper, where the map is given.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ptdm_jax import classical
+from ptdm_jax import clearance
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 from ptdm_jax import sdf as sdf_lib
@@ -112,11 +115,30 @@ def make_method(name: str, **kwargs) -> Method:
 class Planner:
   """Plans batches of problems with one method; compiled once per (capacity bucket, batch size)."""
 
-  def __init__(self, method: str | Method = "classical", dt: float = DT, **method_kwargs):
+  def __init__(self, method: str | Method = "classical", dt: float = DT, confirm: str = "exact", **method_kwargs):
+    if confirm not in ("exact", "mjx"):
+      raise ValueError(f"confirm: expected 'exact' or 'mjx', got {confirm!r}")
     self.method = make_method(method, **method_kwargs) if isinstance(method, str) else method
     self.dt = dt
+    self.confirm = confirm
     self._prepare = jax.jit(jax.vmap(prepare))
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
+    self._clearances = jax.jit(jax.vmap(clearance.state_clearances, (None, 0)))
+
+  def _collision(self, scene: scene_lib.Scene, states: np.ndarray) -> str | None:
+    """Why the sampled states collide, or None if they are all clear."""
+    if self.confirm == "mjx":
+      scene_hit, self_hit = validate.make_referee(tuple(scene.capacity)).check(scene, states, check_limits=False)
+      if np.any(scene_hit):
+        return "the referee found a collision with the scene"
+      return "the referee found a self-collision" if np.any(self_hit) else None
+    # Pad to a power of two so trajectories of any length share a compiled check.
+    padded = np.concatenate([states, np.repeat(states[-1:], (1 << (len(states) - 1).bit_length()) - len(states), 0)])
+    c = jax.device_get(self._clearances(scene, jnp.asarray(padded, jnp.float32)))
+    for name, value in c._asdict().items():
+      if np.min(value) < 0.0:
+        return f"exact check: {name} clearance {float(np.min(value)):.4f} m < 0"
+    return None
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
     """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
@@ -128,7 +150,6 @@ class Planner:
     capacity = capacity_bucket(tuple(int(c) for c in counts))
     batch = scene_lib.stack_scenes([pad_scene(s, capacity) for s in scenes])
     problems = jax.block_until_ready(self._prepare(batch, jnp.asarray(starts), jnp.asarray(goals)))
-    referee = validate.make_referee(capacity)
 
     begin = time.perf_counter()
     result, candidates = self.method.solve(problems)
@@ -143,11 +164,8 @@ class Planner:
       states = traj_lib.states_every(traj, self.dt) if np.isfinite(float(traj.duration)) else None
       verdict, reason = bool(success[i]), None if success[i] else "no candidate passed the optimiser's acceptance test"
       if verdict:
-        scene_hit, self_hit = referee.check(scene_lib.index_scene(batch, i), states, check_limits=False)
-        if np.any(scene_hit) or np.any(self_hit):
-          verdict = False
-          reason = ("the referee found a collision with the scene" if np.any(scene_hit)
-                    else "the referee found a self-collision")
+        reason = self._collision(scene_lib.index_scene(batch, i), states)
+        verdict = reason is None
       confirm_time = time.perf_counter() - begin
       outputs.append(PlanOutput(
           id=ids[i], method=self.method.name, success=verdict,
