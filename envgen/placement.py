@@ -174,35 +174,6 @@ def compact_scene(scene: scene_lib.Scene) -> scene_lib.Scene:
                          scene.bounds_min, scene.bounds_max)
 
 
-_GROUPS = (("boxes", "box_mask", ("box_center", "box_size", "box_yaw")),
-           ("spheres", "sphere_mask", ("sphere_center", "sphere_radius")),
-           ("cylinders", "cylinder_mask",
-            ("cylinder_center", "cylinder_axis", "cylinder_radius", "cylinder_height")))
-
-
-def pad_scene(scene: scene_lib.Scene, capacity: tuple[int, int, int]) -> scene_lib.Scene:
-  """One scene in canonical form with (boxes, spheres, cylinders) slots = `capacity` (host side, numpy).
-
-  Gives the same arrays as `compact_scene` followed by padding. Raises ValueError when a kind has
-  more real primitives than its new capacity.
-  """
-  fields = {}
-  for (name, mask_name, names), cap in zip(_GROUPS, capacity):
-    mask = np.asarray(getattr(scene, mask_name), bool)
-    cap, n = max(1, int(cap)), int(mask.sum())
-    if n > cap:
-      raise ValueError(f"{name}: {n} given but the capacity is {cap}")
-    fields[mask_name] = np.arange(cap) < n
-    for field in names:
-      value = np.asarray(getattr(scene, field))[mask]  # boolean indexing keeps the slot order
-      out = np.zeros((cap,) + value.shape[1:], value.dtype)
-      if field == "cylinder_axis":
-        out[:, 2] = 1.0
-      out[:n] = value
-      fields[field] = out
-  return jax.tree.map(jnp.asarray, scene.replace(**fields))
-
-
 def wall_boxes(bounds_min, bounds_max) -> tuple[jax.Array, jax.Array, jax.Array]:
   """The room's four walls (`scene.room_walls`) as (centers (4, 3), sizes (4, 3), yaws (4,)) float32."""
   walls = scene_lib.room_walls(bounds_min, bounds_max)

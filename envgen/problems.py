@@ -145,8 +145,7 @@ def check_problem_state(scene: scene_lib.Scene, state, name: str, tolerance: flo
     raise ValueError(f"{name}: base position ({array[0]:.3f}, {array[1]:.3f}) is outside the room "
                      f"[{lo[0]}, {hi[0]}] x [{lo[1]}, {hi[1]}]")
   # Padding to power-of-two capacities bounds the number of compiled copies across scenes.
-  bucket = tuple(1 << max(0, n - 1).bit_length() for n in scene.counts())
-  padded = placement.pad_scene(scene, bucket)
+  padded = scene_lib.pad_scene(scene, scene_lib.capacity_bucket(scene.counts()))
   reason = describe_collision(state_clearances_jit(padded, jnp.asarray(array, jnp.float32), robot=robot),
                               tolerance)
   if reason is not None:

@@ -19,6 +19,7 @@ from tqdm import tqdm
 from envgen import heldout
 from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
+from ptdm_jax import scene as scene_lib
 from ptdm_jax import validate
 
 
@@ -26,8 +27,8 @@ def strict_success(problem, output) -> bool:
   """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision)."""
   if not output.success:
     return False
-  referee = validate.make_referee(planner_lib.capacity_bucket(problem.scene.counts()))
-  scene = planner_lib.pad_scene(problem.scene, referee.capacity)
+  referee = validate.make_referee(scene_lib.capacity_bucket(problem.scene.counts()))
+  scene = scene_lib.pad_scene(problem.scene, referee.capacity)
   scene_hit, self_hit = referee.check(scene, output.states, check_limits=False)
   return not (np.any(scene_hit) or np.any(self_hit))
 

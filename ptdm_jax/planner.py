@@ -60,21 +60,6 @@ class PlanOutput:
     return out
 
 
-def capacity_bucket(counts: tuple[int, int, int]) -> tuple[int, int, int]:
-  """Power-of-two slot counts: scenes padded to them share compiled planners."""
-  return tuple(1 << max(0, int(n) - 1).bit_length() for n in counts)
-
-
-def pad_scene(scene: scene_lib.Scene, capacity: tuple[int, int, int]) -> scene_lib.Scene:
-  """Re-pads a host scene to `capacity` slots (at least its real counts)."""
-  host = jax.tree.map(np.asarray, scene)
-  boxes = [(host.box_center[i], host.box_size[i], host.box_yaw[i]) for i in np.nonzero(host.box_mask)[0]]
-  spheres = [(host.sphere_center[i], host.sphere_radius[i]) for i in np.nonzero(host.sphere_mask)[0]]
-  cylinders = [(host.cylinder_center[i], host.cylinder_axis[i], host.cylinder_radius[i], host.cylinder_height[i])
-               for i in np.nonzero(host.cylinder_mask)[0]]
-  return scene_lib.make_scene(boxes, spheres, cylinders, capacity, host.bounds_min, host.bounds_max)
-
-
 def prepare(scene: scene_lib.Scene, start: jax.Array, goal: jax.Array) -> trajopt.PlanningProblem:
   """The device-side problem: boundary states and the scene's 3-D and planar distance grids."""
   return trajopt.PlanningProblem(start, goal, scene, sdf_lib.build_sdf_grid(scene), sdf_lib.build_base_grid(scene))
@@ -147,8 +132,8 @@ class Planner:
     starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
     counts = np.max(np.array([s.counts() for s in scenes]), axis=0)
-    capacity = capacity_bucket(tuple(int(c) for c in counts))
-    batch = scene_lib.stack_scenes([pad_scene(s, capacity) for s in scenes])
+    capacity = scene_lib.capacity_bucket(tuple(int(c) for c in counts))
+    batch = scene_lib.stack_scenes([scene_lib.pad_scene(s, capacity) for s in scenes])
     problems = jax.block_until_ready(self._prepare(batch, jnp.asarray(starts), jnp.asarray(goals)))
 
     begin = time.perf_counter()

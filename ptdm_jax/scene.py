@@ -172,6 +172,40 @@ def base_sdf(scene: Scene, point_xy: jax.Array, slab_height: float) -> jax.Array
                      _masked_min(d_cyl, cyl_in_slab))
 
 
+_GROUPS = (("boxes", "box_mask", ("box_center", "box_size", "box_yaw")),
+           ("spheres", "sphere_mask", ("sphere_center", "sphere_radius")),
+           ("cylinders", "cylinder_mask",
+            ("cylinder_center", "cylinder_axis", "cylinder_radius", "cylinder_height")))
+
+
+def pad_scene(scene: Scene, capacity: tuple[int, int, int]) -> Scene:
+  """One scene in canonical form with (boxes, spheres, cylinders) slots = `capacity` (host side, numpy).
+
+  Gives the same arrays as `compact_scene` followed by padding. Raises ValueError when a kind has
+  more real primitives than its new capacity.
+  """
+  fields = {}
+  for (name, mask_name, names), cap in zip(_GROUPS, capacity):
+    mask = np.asarray(getattr(scene, mask_name), bool)
+    cap, n = max(1, int(cap)), int(mask.sum())
+    if n > cap:
+      raise ValueError(f"{name}: {n} given but the capacity is {cap}")
+    fields[mask_name] = np.arange(cap) < n
+    for field in names:
+      value = np.asarray(getattr(scene, field))[mask]  # boolean indexing keeps the slot order
+      out = np.zeros((cap,) + value.shape[1:], value.dtype)
+      if field == "cylinder_axis":
+        out[:, 2] = 1.0
+      out[:n] = value
+      fields[field] = out
+  return jax.tree.map(jnp.asarray, scene.replace(**fields))
+
+
+def capacity_bucket(counts: tuple[int, int, int]) -> tuple[int, int, int]:
+  """Power-of-two slot counts: scenes padded to them share compiled programs across sizes."""
+  return tuple(1 << max(0, int(n) - 1).bit_length() for n in counts)
+
+
 def stack_scenes(scenes: list[Scene]) -> Scene:
   """Stacks scenes of equal capacity into one batched pytree."""
   return jax.tree.map(lambda *xs: jnp.stack(xs), *scenes)

@@ -20,7 +20,7 @@ def _keys(seed):
 
 
 def _padded_batch(batch):
-  scenes = [placement.pad_scene(jax.tree.map(lambda x: x[i], batch), CAPACITY) for i in range(BATCH)]
+  scenes = [scene_lib.pad_scene(jax.tree.map(lambda x: x[i], batch), CAPACITY) for i in range(BATCH)]
   return scene_lib.stack_scenes(scenes)
 
 
@@ -59,7 +59,7 @@ def _base_clearance(scene, state):
 
 def _one(scene):
   """A hand-made scene padded like the generated ones, so the compiled functions are reused."""
-  return placement.pad_scene(scene, CAPACITY)
+  return scene_lib.pad_scene(scene, CAPACITY)
 
 
 def test_samples_are_valid_problems(scenes, sampled):

@@ -40,7 +40,7 @@ def test_scene_round_trip_is_bit_identical(tmp_path, name):
   assert _bit_identical(scene, back)
   exact = scene_io.read_scene(path)  # exact counts (at least one slot each)
   assert exact.capacity == tuple(max(1, n) for n in scene.counts())
-  assert _bit_identical(placement.pad_scene(exact, scene.capacity), scene)
+  assert _bit_identical(scene_lib.pad_scene(exact, scene.capacity), scene)
   with pytest.raises(ValueError, match="boxes: .* capacity"):
     scene_io.read_scene(path, capacity=(4, 100, 100))
 
