@@ -110,7 +110,7 @@ def base_paths(base_grid: sdf_lib.SdfGrid, start_xy: jax.Array, goal_xy: jax.Arr
   return BasePaths(jnp.stack(routes), jnp.stack(valid), shortest)
 
 
-def _headings(xy: jax.Array, start_yaw: jax.Array, goal_yaw: jax.Array) -> tuple[jax.Array, jax.Array]:
+def headings(xy: jax.Array, start_yaw: jax.Array, goal_yaw: jax.Array) -> tuple[jax.Array, jax.Array]:
   """Yaw along a route (tangents, unwrapped) and whether to drive it in reverse.
 
   Reverse when that needs less turning at the two ends than driving forwards.
@@ -154,7 +154,7 @@ def plan(problem: trajopt.PlanningProblem, config: ClassicalConfig = ClassicalCo
   routes = base_paths(problem.base_grid, problem.start[:2], problem.goal[:2], config, robot)
   seeds, reverses, active = [], [], []
   for p in range(config.num_base_paths):
-    yaw, reverse = _headings(routes.paths[p], problem.start[2], problem.goal[2])
+    yaw, reverse = headings(routes.paths[p], problem.start[2], problem.goal[2])
     for seed in config.arm_seeds:
       q = arm_profile(seed, problem.start[3:], problem.goal[3:], config.path_points, robot)
       seeds.append(jnp.concatenate([routes.paths[p], yaw[:, None], q], axis=1))

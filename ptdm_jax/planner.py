@@ -23,6 +23,7 @@ import numpy as np
 
 from ptdm_jax import classical
 from ptdm_jax import clearance
+from ptdm_jax import ompl_fallback
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 from ptdm_jax import sdf as sdf_lib
@@ -100,7 +101,8 @@ def make_method(name: str, **kwargs) -> Method:
 class Planner:
   """Plans batches of problems with one method; compiled once per (capacity bucket, batch size)."""
 
-  def __init__(self, method: str | Method = "classical", dt: float = DT, confirm: str = "exact", **method_kwargs):
+  def __init__(self, method: str | Method = "classical", dt: float = DT, confirm: str = "exact",
+               fallback: bool = False, fallback_time: float = 2.0, **method_kwargs):
     if confirm not in ("exact", "mjx"):
       raise ValueError(f"confirm: expected 'exact' or 'mjx', got {confirm!r}")
     self.method = make_method(method, **method_kwargs) if isinstance(method, str) else method
@@ -109,6 +111,29 @@ class Planner:
     self._prepare = jax.jit(jax.vmap(prepare))
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
     self._clearances = jax.jit(jax.vmap(clearance.state_clearances, (None, 0)))
+    # The OMPL fallback re-plans failures on the host, then optimises its path as a single candidate.
+    self.fallback = fallback and ompl_fallback.AVAILABLE
+    self.fallback_time = fallback_time
+    self._optimize_one = jax.jit(self._optimize_seed, static_argnums=2)
+
+  @staticmethod
+  def _optimize_seed(problem: trajopt.PlanningProblem, seed: jax.Array, config: trajopt.TrajOptConfig):
+    yaw, reverse = classical.headings(seed[:, :2], problem.start[2], problem.goal[2])
+    seed = seed.at[:, 2].set(yaw)
+    params, candidate = trajopt.initial_guess(seed, problem, config, reverse)
+    params, candidate = jax.tree.map(lambda x: x[None], (params, candidate))
+    result = trajopt.optimize(problem, params, candidate, config)
+    return result, trajopt.best_trajectory(result, candidate, problem)
+
+  def _ompl_plan(self, problem: trajopt.PlanningProblem):
+    """(success, trajectory) of the OMPL-seeded optimisation of one problem, or (False, None)."""
+    path = ompl_fallback.plan_path(problem.scene, np.asarray(problem.start), np.asarray(problem.goal),
+                                   self.fallback_time)
+    if path is None:
+      return False, None
+    config = getattr(self.method, "config", classical.ClassicalConfig()).trajopt
+    result, traj = self._optimize_one(problem, jnp.asarray(path, jnp.float32), config)
+    return bool(result.success), traj
 
   def _collision(self, scene: scene_lib.Scene, states: np.ndarray) -> str | None:
     """Why the sampled states collide, or None if they are all clear."""
@@ -148,6 +173,12 @@ class Planner:
       traj = jax.tree.map(lambda x: x[i], trajectories)
       states = traj_lib.states_every(traj, self.dt) if np.isfinite(float(traj.duration)) else None
       verdict, reason = bool(success[i]), None if success[i] else "no candidate passed the optimiser's acceptance test"
+      expert = self.method.name
+      if not verdict and self.fallback:
+        solved, fallback_traj = self._ompl_plan(jax.tree.map(lambda x: x[i], problems))
+        if solved:
+          traj, verdict, reason, expert = fallback_traj, True, None, "ompl"
+          states = traj_lib.states_every(traj, self.dt)
       if verdict:
         reason = self._collision(scene_lib.index_scene(batch, i), states)
         verdict = reason is None
@@ -157,5 +188,6 @@ class Planner:
           plan_time_ms=1e3 * (solve_time / n + confirm_time),
           duration_s=float(traj.duration) if states is not None else None,
           dt=self.dt, states=states if verdict else None,
-          info={"iterations": int(np.asarray(result.iterations)[i])} | ({} if verdict else {"failure": reason})))
+          info={"iterations": int(np.asarray(result.iterations)[i]), "expert": expert}
+          | ({} if verdict else {"failure": reason})))
     return outputs
