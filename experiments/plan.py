@@ -48,11 +48,12 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--method", default="classical", help=f"one of {sorted(planner_lib.METHODS)}")
   parser.add_argument("--out", required=True, help="plans file to write (JSON Lines)")
   parser.add_argument("--batch-size", type=int, default=8, help="problems planned together in one call")
+  parser.add_argument("--fallback", action="store_true", help="re-plan failures with OMPL RRT-Connect seeds")
   args = parser.parse_args(argv)
   if args.batch_size < 1:
     parser.error("--batch-size must be >= 1")
   try:
-    planner = planner_lib.Planner(args.method)
+    planner = planner_lib.Planner(args.method, fallback=args.fallback)
   except ValueError as err:
     parser.error(str(err))
   entries = read_problem_lines(args.problems)
