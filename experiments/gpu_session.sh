@@ -9,9 +9,9 @@ out=${OUT:-results}
 python3 -c "import jax, mujoco, mujoco.mjx, trimesh, ml_collections; print(jax.__version__, mujoco.__version__, jax.devices())"
 for step in "$@"; do
   case $step in
-    foundation) timeout 240 python3 -m experiments.bench_foundation 2>&1 | grep -v warp | tee "$out/foundation.log" ;;
-    classical) timeout 400 python3 -m experiments.bench_classical --num 200 --batch 64 --families "${FAMILIES:-cuboids,mixed,indoor}" 2>&1 | grep -v warp | tail -n 20 | tee "$out/classical.log" ;;
-    engine) for f in ${ENGINE_FAMILIES:-cuboids}; do timeout 200 python3 -m envgen.generate --config="$f" --num "${ENGINE_NUM:-2000}" --out "/tmp/data_$f" --batch "${ENGINE_BATCH:-256}" 2>&1 | grep -v warp | tail -n 25 | tee "$out/engine_$f.log"; done ;;
+    foundation) timeout "${FOUNDATION_TIMEOUT:-240}" python3 -m experiments.bench_foundation 2>&1 | grep -v warp | tee "$out/foundation.log" ;;
+    classical) timeout "${CLASSICAL_TIMEOUT:-400}" python3 -m experiments.bench_classical --num "${CLASSICAL_NUM:-200}" --batch 64 --families "${FAMILIES:-cuboids,mixed,indoor}" 2>&1 | grep -v warp | tail -n 20 | tee "$out/classical.log" ;;
+    engine) for f in ${ENGINE_FAMILIES:-cuboids}; do timeout "${ENGINE_TIMEOUT:-200}" python3 -m envgen.generate --config="$f" --num "${ENGINE_NUM:-2000}" --out "/tmp/data_$f" --batch "${ENGINE_BATCH:-256}" 2>&1 | grep -v warp | tail -n 25 | tee "$out/engine_$f.log"; done ;;
   esac
 done
 cp results/*.json "$out/" 2>/dev/null
