@@ -1,0 +1,109 @@
+"""The trained network as a path sampler: PTDM (proposed), vanilla DDPM and anchor-based ATDM.
+
+`LearnedModel` bundles what a checkpoint folder holds: the network definition, its parameters, the
+primitive library and the normaliser, and the diffusion settings. The samplers take one task and
+return `num_samples` world-frame paths (64, 10); vmap them over tasks.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import flax
+import jax
+import jax.numpy as jnp
+
+from ptdm_jax import diffusion, features, losses, primitives
+from ptdm_jax import scene as scene_lib
+from ptdm_jax.models import PTDMNetwork
+
+SAMPLERS = ("ptdm", "ddpm", "atdm")
+
+
+@flax.struct.dataclass
+class LearnedModel:
+  network: PTDMNetwork = flax.struct.field(pytree_node=False)
+  params: Any
+  library: primitives.PrimitiveLibrary
+  normaliser: primitives.Normaliser
+  schedule: diffusion.Schedule
+  truncate_step: int = flax.struct.field(pytree_node=False, default=49)  # PTDM starts at t = 49
+  eta: float = flax.struct.field(pytree_node=False, default=0.1)
+
+  @property
+  def primitives_standardised(self) -> jax.Array:
+    """(K, 64, 11) the primitive library in the network's standardised space."""
+    return primitives.standardise(self.normaliser, self.library.paths)
+
+
+def encode(model: LearnedModel, inputs: features.TaskInputs) -> tuple[jax.Array, jax.Array]:
+  """Condition tokens (M, d) and primitive logits (K,) of one task."""
+  batched = jax.tree.map(lambda x: x[None], inputs)
+  condition = model.network.apply(model.params, *batched, method=PTDMNetwork.encode)
+  return condition[0], model.network.apply(model.params, condition, method=PTDMNetwork.classify)[0]
+
+
+def _denoise_chain(model: LearnedModel, condition: jax.Array, x_start: jax.Array, timesteps: tuple[int, ...],
+                   key: jax.Array) -> jax.Array:
+  """Runs DDIM from each start (S, 64, 11) along `timesteps`; returns standardised x0 (S, 64, 11)."""
+
+  def denoise_fn(x, t):
+    return model.network.apply(model.params, x[None], t[None], condition[None], method=PTDMNetwork.denoise)[0]
+
+  def one(x, k):
+    return diffusion.sample(model.schedule, denoise_fn, x, timesteps, k, model.eta)
+
+  return jax.vmap(one)(x_start, jax.random.split(key, x_start.shape[0]))
+
+
+def _to_world(model: LearnedModel, paths_standardised: jax.Array, start: jax.Array, goal: jax.Array) -> jax.Array:
+  shot = primitives.unstandardise(model.normaliser, paths_standardised)
+  return jax.vmap(primitives.unshoot, (0, None, None))(shot, start, goal)
+
+
+def sample_ptdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, key, num_samples: int,
+                num_steps: int = 2) -> jax.Array:
+  """(num_samples, 64, 10) paths: the top primitives by predicted probability, each noised to the
+  truncation step and denoised in `num_steps` DDIM steps."""
+  condition, logits = encode(model, inputs)
+  _, top = jax.lax.top_k(logits, num_samples)
+  k_noise, k_chain = jax.random.split(key)
+  noise = jax.random.normal(k_noise, (num_samples,) + model.library.paths.shape[1:])
+  x_start = jax.vmap(diffusion.ptdm_start, (None, 0, None, 0))(
+      model.schedule, model.primitives_standardised[top], model.truncate_step, noise)
+  timesteps = diffusion.truncated_timesteps(model.truncate_step, num_steps)
+  return _to_world(model, _denoise_chain(model, condition, x_start, timesteps, k_chain), start, goal)
+
+
+def sample_ddpm(model: LearnedModel, inputs: features.TaskInputs, start, goal, key, num_samples: int,
+                num_steps: int = 50) -> jax.Array:
+  """(num_samples, 64, 10) paths from Gaussian noise over the full schedule, DDIM with `num_steps` steps."""
+  condition, _ = encode(model, inputs)
+  k_noise, k_chain = jax.random.split(key)
+  x_start = diffusion.gaussian_start((num_samples,) + model.library.paths.shape[1:], k_noise)
+  timesteps = diffusion.ddpm_timesteps(model.schedule.num_steps, num_steps)
+  return _to_world(model, _denoise_chain(model, condition, x_start, timesteps, k_chain), start, goal)
+
+
+def sample_atdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, key, num_samples: int,
+                num_steps: int = 2, scene: scene_lib.Scene | None = None) -> jax.Array:
+  """(num_samples, 64, 10) paths, anchor-based (DiffusionDrive-style): every primitive is noised and
+  denoised, each result is scored, the best `num_samples` are kept. The score is the safe loss on the
+  scene plus the path's base length in the shot frame (lower is better); with no scene, the classifier's
+  probability of the anchor."""
+  condition, logits = encode(model, inputs)
+  anchors = model.primitives_standardised
+  k_noise, k_chain = jax.random.split(key)
+  x_start = jax.vmap(diffusion.ptdm_start, (None, 0, None, 0))(
+      model.schedule, anchors, model.truncate_step, jax.random.normal(k_noise, anchors.shape))
+  timesteps = diffusion.truncated_timesteps(model.truncate_step, num_steps)
+  denoised = _denoise_chain(model, condition, x_start, timesteps, k_chain)
+  paths = _to_world(model, denoised, start, goal)
+  if scene is None:
+    score = logits
+  else:
+    shot = primitives.unstandardise(model.normaliser, denoised)
+    length = jnp.sum(jnp.linalg.norm(jnp.diff(shot[..., :2], axis=-2), axis=-1), axis=-1)
+    score = -(jax.vmap(losses.safe_loss, (None, 0))(scene, paths) + length)
+  _, best = jax.lax.top_k(score, num_samples)
+  return paths[best]
