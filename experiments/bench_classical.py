@@ -19,18 +19,6 @@ from tqdm import tqdm
 from envgen import heldout
 from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
-from ptdm_jax import scene as scene_lib
-from ptdm_jax import validate
-
-
-def strict_success(problem, output) -> bool:
-  """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision)."""
-  if not output.success:
-    return False
-  referee = validate.make_referee(scene_lib.capacity_bucket(problem.scene.counts()))
-  scene = scene_lib.pad_scene(problem.scene, referee.capacity)
-  scene_hit, self_hit = referee.check(scene, output.states, check_limits=False)
-  return not (np.any(scene_hit) or np.any(self_hit))
 
 
 def run_family(planner, problems, batch: int) -> dict:
@@ -45,7 +33,7 @@ def run_family(planner, problems, batch: int) -> dict:
   for o in outputs:
     if not o.success:
       failures[o.info.get("failure", "?")] = failures.get(o.info.get("failure", "?"), 0) + 1
-  strict = [strict_success(p, o) for p, o in zip(problems, outputs)]
+  strict = [benchmarking.strict_success(p, o) for p, o in zip(problems, outputs)]
   row = {"problems": len(outputs), "success_rate": float(np.mean(strict)),
          "planner_verdict_rate": float(np.mean([o.success for o in outputs])),
          "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),

@@ -1,6 +1,10 @@
 """Plans every problem of a JSON Lines file and writes one plan line per problem.
 
   python -m experiments.plan --problems P.jsonl --method classical --out R.jsonl
+  python -m experiments.plan --problems P.jsonl --method ptdm --family cuboids --out R.jsonl
+
+Learned methods (ptdm, ptdm-pspace, ptdm-attention, atdm, ddpm) use the family's shipped checkpoint in
+assets/checkpoints/ unless --checkpoint names a model folder (an exported model or a training workdir).
 
 A line that cannot be read (bad JSON, a malformed scene, a start in collision, ...) gets a plan line
 with "success": false and an "error" naming the field, and the run goes on.
@@ -49,11 +53,17 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--out", required=True, help="plans file to write (JSON Lines)")
   parser.add_argument("--batch-size", type=int, default=8, help="problems planned together in one call")
   parser.add_argument("--fallback", action="store_true", help="re-plan failures with OMPL RRT-Connect seeds")
+  parser.add_argument("--family", default="cuboids", help="learned methods: whose shipped checkpoint to use")
+  parser.add_argument("--checkpoint", default=None, help="learned methods: a model folder")
+  parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")
   args = parser.parse_args(argv)
   if args.batch_size < 1:
     parser.error("--batch-size must be >= 1")
+  kwargs = {}
+  if args.method in planner_lib.LEARNED_METHODS:
+    kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples)
   try:
-    planner = planner_lib.Planner(args.method, fallback=args.fallback)
+    planner = planner_lib.Planner(args.method, fallback=args.fallback, **kwargs)
   except ValueError as err:
     parser.error(str(err))
   entries = read_problem_lines(args.problems)

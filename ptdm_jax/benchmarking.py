@@ -49,3 +49,14 @@ def write_result(name: str, payload: dict, directory: str = "results") -> str:
   with open(path, "w") as f:
     json.dump(payload, f, indent=1)
   return path
+
+
+def strict_success(problem, output) -> bool:
+  """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision)."""
+  from ptdm_jax import scene as scene_lib, validate  # MuJoCo is only needed here
+  if not output.success:
+    return False
+  referee = validate.make_referee(scene_lib.capacity_bucket(problem.scene.counts()))
+  scene = scene_lib.pad_scene(problem.scene, referee.capacity)
+  scene_hit, self_hit = referee.check(scene, output.states, check_limits=False)
+  return not (np.any(scene_hit) or np.any(self_hit))

@@ -15,6 +15,7 @@ import jax.numpy as jnp
 
 from ptdm_jax import diffusion, features, losses, primitives
 from ptdm_jax import scene as scene_lib
+from ptdm_jax import trajectory as traj_lib
 from ptdm_jax.models import PTDMNetwork
 
 SAMPLERS = ("ptdm", "ddpm", "atdm")
@@ -107,3 +108,17 @@ def sample_atdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, k
     score = -(jax.vmap(losses.safe_loss, (None, 0))(scene, paths) + length)
   _, best = jax.lax.top_k(score, num_samples)
   return paths[best]
+
+
+def prune(path: jax.Array, spacing: float) -> jax.Array:
+  """(M, 10) path thinned to waypoints more than `spacing` (m, in xy) from the last kept one (the start
+  and the goal always kept), then resampled back to M states uniform in arc length."""
+  def step(last_xy, xy):
+    keep = jnp.linalg.norm(xy - last_xy) > spacing
+    return jnp.where(keep, xy, last_xy), keep
+
+  _, keep = jax.lax.scan(step, path[0, :2], path[1:, :2])
+  keep = jnp.concatenate([jnp.array([True]), keep]).at[-1].set(True)
+  order = jnp.argsort(~keep, stable=True)  # kept indices first, in path order
+  kept = jnp.where((jnp.arange(path.shape[0]) < jnp.sum(keep))[:, None], path[order], path[-1])
+  return traj_lib.resample_by_arc_length(kept, path.shape[0])

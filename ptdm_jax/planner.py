@@ -7,13 +7,15 @@ the exact scene geometry (`confirm="exact"`, the default: fast everywhere) or wi
 reports its verdict. Benchmarks always re-check plans with the MJX referee, outside the timing.
 
 Planning time (T.P.) covers the method's device work (network, optimisation) and the confirmation,
-after compilation, with `block_until_ready`. Building the scene's SDF grids and point cloud (the map)
-is preparation and is not counted, as in the paper, where the map is given.
+after compilation, with `block_until_ready`. Building the scene's SDF grids (the map) is preparation and
+is not counted, as in the paper, where the map is given; a learned method's point-cloud sampling is counted.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import os
 import time
 from typing import Any, Callable
 
@@ -21,8 +23,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ptdm_jax import checkpoint as checkpoint_lib
 from ptdm_jax import classical
 from ptdm_jax import clearance
+from ptdm_jax import features
+from ptdm_jax import learned
 from ptdm_jax import ompl_fallback
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
@@ -89,7 +94,84 @@ class ClassicalMethod(Method):
     return out.result, out.candidates
 
 
-METHODS: dict[str, Callable[..., Method]] = {"classical": ClassicalMethod}
+# Learned methods: (sampler, encoder and diffusion mode the checkpoint must have been trained with).
+LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-pspace": ("ptdm", "pspace", "ptdm"),
+                   "ptdm-attention": ("ptdm", "attention", "ptdm"), "atdm": ("atdm", "kse", "ptdm"),
+                   "ddpm": ("ddpm", "kse", "ddpm")}
+CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
+
+
+def shipped_checkpoint(method: str, family: str) -> str:
+  """The checkpoint folder shipped in assets/ for a learned method and a scene family."""
+  _, encoder, mode = LEARNED_METHODS[method]
+  suffix = {"kse": "", "pspace": "-pspace", "attention": "-attention"}[encoder] + ("-ddpm" if mode == "ddpm" else "")
+  return os.path.join(CHECKPOINT_DIR, family + suffix)
+
+
+class LearnedMethod(Method):
+  """Network samples -> pruned twice (0.5 m, 0.2 m) -> all candidates optimised in one vmapped call.
+
+  `name` picks the sampler (ptdm: top-K primitives, 2 DDIM steps; atdm: all anchors denoised, best K kept;
+  ddpm: Gaussian start, `ddpm_steps` DDIM steps) and checks the checkpoint was trained for it.
+  """
+
+  def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
+               num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int = 50,
+               trajopt_config: trajopt.TrajOptConfig = trajopt.TrajOptConfig(), seed: int = 0):
+    sampler, encoder, mode = LEARNED_METHODS[name]
+    checkpoint = checkpoint or shipped_checkpoint(name, family)
+    self.name = name
+    self.model, self.model_config = checkpoint_lib.load_model(
+        checkpoint, {"model.encoder": encoder, "diffusion.mode": mode})
+    if not 1 <= num_samples <= self.model.library.paths.shape[0]:
+      raise ValueError(f"num_samples: {num_samples} is not in 1..{self.model.library.paths.shape[0]}")
+    self.sampler, self.num_samples, self.spacings = sampler, num_samples, tuple(spacings)
+    self.ddpm_steps, self.config, self.key = ddpm_steps, trajopt_config, jax.random.key(seed)
+    self._solve = jax.jit(jax.vmap(self._plan_one, (None, 0, None)))
+    self._sample = jax.jit(jax.vmap(self._sample_one, (None, 0, None)), static_argnums=3)
+
+  def _sample_one(self, model, problem: trajopt.PlanningProblem, key, num_samples: int):
+    k_points, k_sample = jax.random.split(key)
+    inputs = features.task_inputs(problem.scene, k_points, problem.start, problem.goal,
+                                  self.model_config.num_points)
+    args = (model, inputs, problem.start, problem.goal, k_sample, num_samples)
+    if self.sampler == "ptdm":
+      return learned.sample_ptdm(*args, num_steps=self.model_config.diffusion.sample_steps)
+    if self.sampler == "atdm":
+      return learned.sample_atdm(*args, num_steps=self.model_config.diffusion.sample_steps, scene=problem.scene)
+    return learned.sample_ddpm(*args, num_steps=self.ddpm_steps)
+
+  def _plan_one(self, model, problem: trajopt.PlanningProblem, key):
+    paths = self._sample_one(model, problem, key, self.num_samples)
+    seeds = jnp.concatenate([jax.vmap(learned.prune, (0, None))(paths, s) for s in self.spacings])
+    seeds = seeds.at[:, 0].set(problem.start).at[:, -1].set(problem.goal)
+    yaw, reverse = jax.vmap(classical.headings, (0, None, None))(seeds[..., :2], problem.start[2], problem.goal[2])
+    params, candidates = jax.vmap(trajopt.initial_guess, (0, None, None, 0))(
+        seeds.at[..., 2].set(yaw), problem, self.config, reverse)
+    return trajopt.optimize(problem, params, candidates, self.config), candidates
+
+  def solve(self, problems):
+    return self._solve(self.model, problems, self.key)
+
+  def sample_paths(self, problems: trajopt.PlanningProblem, num_samples: int) -> jax.Array:
+    """(B, num_samples, 64, 10) the raw network paths of a batch of problems (before any optimisation)."""
+    return self._sample(self.model, problems, self.key, num_samples)
+
+
+class OmplMethod(Method):
+  """OMPL RRT-Connect in the full 10-D state space (host, one problem at a time), seeding our optimiser."""
+
+  name = "ompl"
+
+  def __init__(self, time_limit: float = 2.0):
+    if not ompl_fallback.AVAILABLE:
+      raise ValueError("method 'ompl': the ompl Python package is not installed (pip install ompl)")
+    self.time_limit = time_limit
+
+
+METHODS: dict[str, Callable[..., Method]] = {"classical": ClassicalMethod, "ompl": OmplMethod,
+                                             **{name: functools.partial(LearnedMethod, name)
+                                                for name in LEARNED_METHODS}}
 
 
 def make_method(name: str, **kwargs) -> Method:
@@ -127,8 +209,8 @@ class Planner:
 
   def _ompl_plan(self, problem: trajopt.PlanningProblem):
     """(success, trajectory) of the OMPL-seeded optimisation of one problem, or (False, None)."""
-    path = ompl_fallback.plan_path(problem.scene, np.asarray(problem.start), np.asarray(problem.goal),
-                                   self.fallback_time)
+    time_limit = self.method.time_limit if isinstance(self.method, OmplMethod) else self.fallback_time
+    path = ompl_fallback.plan_path(problem.scene, np.asarray(problem.start), np.asarray(problem.goal), time_limit)
     if path is None:
       return False, None
     config = getattr(self.method, "config", classical.ClassicalConfig()).trajopt
@@ -161,6 +243,9 @@ class Planner:
     batch = scene_lib.stack_scenes([scene_lib.pad_scene(s, capacity) for s in scenes])
     problems = jax.block_until_ready(self._prepare(batch, jnp.asarray(starts), jnp.asarray(goals)))
 
+    if isinstance(self.method, OmplMethod):
+      return [self._plan_ompl(jax.tree.map(lambda x: x[i], problems), scene_lib.index_scene(batch, i), ids[i])
+              for i in range(n)]
     begin = time.perf_counter()
     result, candidates = self.method.solve(problems)
     trajectories = jax.block_until_ready(self._best(result, candidates, problems))
@@ -191,3 +276,17 @@ class Planner:
           info={"iterations": int(np.asarray(result.iterations)[i]), "expert": expert}
           | ({} if verdict else {"failure": reason})))
     return outputs
+
+  def _plan_ompl(self, problem: trajopt.PlanningProblem, scene: scene_lib.Scene, problem_id: str) -> PlanOutput:
+    """The `ompl` method on one problem: sampling-based path, our optimiser, the same confirmation."""
+    begin = time.perf_counter()
+    solved, traj = self._ompl_plan(problem)
+    states, reason = None, "OMPL found no path, or its optimisation failed"
+    if solved:
+      states = traj_lib.states_every(traj, self.dt)
+      reason = self._collision(scene, states)
+    elapsed = time.perf_counter() - begin
+    ok = solved and reason is None
+    return PlanOutput(id=problem_id, method="ompl", success=ok, plan_time_ms=1e3 * elapsed,
+                      duration_s=float(traj.duration) if solved else None, dt=self.dt,
+                      states=states if ok else None, info={"expert": "ompl"} | ({} if ok else {"failure": reason}))

@@ -11,6 +11,7 @@ loss.png, eval.json.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sys
@@ -61,6 +62,10 @@ def make_network(config: ml_collections.ConfigDict) -> PTDMNetwork:
                      point_stages=tuple(tuple(s) for s in m.point_stages), fusion_layers=m.fusion_layers,
                      denoiser_layers=m.denoiser_layers, num_primitives=config.primitives.num,
                      dropout=m.dropout)
+
+
+def make_optimizer(config) -> optax.GradientTransformation:
+  return optax.chain(optax.clip_by_global_norm(config.train.grad_clip), optax.adam(config.train.learning_rate))
 
 
 def make_schedule(config) -> diffusion.Schedule:
@@ -144,13 +149,22 @@ def batch_inputs(split: Split, rows: jax.Array, key: jax.Array, num_points: int)
 # Loss
 
 
-def geometric_loss(x0_standardised, target_standardised, scene, start, goal, normaliser, weights):
-  """Weighted safe + smooth + uniform loss of one predicted path; returns (total, parts)."""
+def geometric_loss(x0_standardised, target_standardised, scene, start, goal, normaliser, weights,
+                   safe_stride: int = 1):
+  """Weighted safe + smooth + uniform loss of one predicted path; returns (total, parts).
+
+  The safe loss reads every `safe_stride`-th state (the exact scene SDF is the step's dearest part on CPU).
+  """
   shot = primitives.unstandardise(normaliser, x0_standardised)
   target = primitives.unstandardise(normaliser, target_standardised)
-  parts = {"safe": losses.safe_loss(scene, primitives.unshoot(shot, start, goal)),
+  parts = {"safe": losses.safe_loss(scene, primitives.unshoot(shot, start, goal)[::safe_stride]),
            "smooth": losses.smooth_loss(shot, target), "uniform": losses.uniform_loss(shot, target)}
   return sum(weights[k] * v for k, v in parts.items()), parts
+
+
+def expected_over_primitives(probs: jax.Array, per_branch: jax.Array) -> jax.Array:
+  """E_{k ~ probs}[loss_k] = sum_k p_k loss_k over the last axis: the paper's expected geometric loss."""
+  return jnp.sum(probs * per_branch, axis=-1)
 
 
 def loss_fn(params, network, picked: Split, inputs, key, schedule, primitives_std, normaliser, config):
@@ -161,7 +175,8 @@ def loss_fn(params, network, picked: Split, inputs, key, schedule, primitives_st
   rngs = {"dropout": k_drop}
   condition = network.apply(params, *inputs, train=True, method=PTDMNetwork.encode, rngs=rngs)
   batch = condition.shape[0]
-  geo = jax.vmap(geometric_loss, (0, None, None, None, None, None, None))  # over branches
+  geo = functools.partial(geometric_loss, safe_stride=w.safe_stride)
+  geo = jax.vmap(geo, (0, None, None, None, None, None, None))  # over branches
   geo = jax.vmap(geo, (0, 0, 0, 0, 0, None, None))  # over the batch
 
   if config.diffusion.mode == "ptdm":
@@ -179,8 +194,8 @@ def loss_fn(params, network, picked: Split, inputs, key, schedule, primitives_st
     recon = jnp.mean((x0_true - picked.target) ** 2)
     geo_total, parts = geo(x0, picked.target, picked.scenes, picked.start, picked.goal, normaliser, weights)
     probs = jax.nn.softmax(logits)
-    expected_geo = jnp.mean(jnp.sum(probs * geo_total, axis=-1))
-    parts = {k: jnp.mean(jnp.sum(probs * v, axis=-1)) for k, v in parts.items()}
+    expected_geo = jnp.mean(expected_over_primitives(probs, geo_total))
+    parts = {k: jnp.mean(expected_over_primitives(probs, v)) for k, v in parts.items()}
     focal = jnp.mean(jax.vmap(losses.focal_loss, (0, 0, None))(logits, picked.label, w.focal_gamma))
     accuracy = jnp.mean(jnp.argmax(logits, -1) == picked.label)
   else:
@@ -225,7 +240,7 @@ def make_train_step(network, optimizer, schedule, config, mesh):
                                                      primitives_std, normaliser, config)
     updates, opt_state = optimizer.update(grads, state.opt_state, state.params)
     params = optax.apply_updates(state.params, updates)
-    metrics["grad_norm"] = optax.global_norm(grads)
+    metrics["grad_norm"] = optax.tree.norm(grads)
     return TrainState(state.step + 1, params, opt_state), metrics
 
   return jax.jit(step_fn, donate_argnums=0, out_shardings=(replicated, replicated))
@@ -338,8 +353,7 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
   mesh = make_mesh()
   train_split, heldout_split, library, normaliser = load_data(config, workdir)
   network = make_network(config)
-  optimizer = optax.chain(optax.clip_by_global_norm(config.train.grad_clip),
-                          optax.adam(config.train.learning_rate))
+  optimizer = make_optimizer(config)
   schedule = make_schedule(config)
   replicated = NamedSharding(mesh, P())
   train_split, heldout_split, library, normaliser = jax.device_put(
@@ -352,6 +366,8 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
     state = manager.restore(manager.latest_step(), args=ocp.args.StandardRestore(abstract))
     print(f"resumed from step {int(state.step)} in {workdir}", file=sys.stderr)
   start_step = int(state.step)
+  eval_fn = make_eval_fn(network, config)
+  initial = evaluate(eval_fn, state.params, heldout_split, library, normaliser, config) if start_step == 0 else None
   step_fn = make_train_step(network, optimizer, schedule, config, mesh)
   base_key = jax.random.key(config.seed)
   metrics_path = os.path.join(workdir, METRICS_FILE)
@@ -364,6 +380,7 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
       f.write(json.dumps(row) + "\n")
     return row
 
+  run_start = time.perf_counter()
   bar = tqdm(range(start_step, config.train.num_steps), initial=start_step, total=config.train.num_steps,
              unit="step", disable=not progress, file=sys.stderr)
   for step in bar:
@@ -380,25 +397,30 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
         rate = (timed_steps - 1) * config.train.batch_size / (time.perf_counter() - timer_start)
       bar.set_postfix(loss=f"{row['loss']:.4f}", samples_per_s=f"{rate:.0f}" if rate else "-")
     previous = metrics
-    if (step + 1) % config.train.checkpoint_every == 0 or step + 1 == config.train.num_steps:
+    out_of_time = config.train.max_seconds and time.perf_counter() - run_start > config.train.max_seconds
+    if (step + 1) % config.train.checkpoint_every == 0 or step + 1 == config.train.num_steps or out_of_time:
       manager.save(step + 1, args=ocp.args.StandardSave(state))
+    if out_of_time:
+      print(f"stopping at step {step + 1}: train.max_seconds = {config.train.max_seconds} reached", file=sys.stderr)
+      break
   bar.close()
+  last_step = int(state.step)
   if previous is not None:
-    log(config.train.num_steps, previous)
+    log(last_step, previous)
   jax.block_until_ready(state)
   samples_per_s = None
   if timer_start is not None and timed_steps > 1:
     samples_per_s = (timed_steps - 1) * config.train.batch_size / (time.perf_counter() - timer_start)
   manager.wait_until_finished()
 
-  heldout = evaluate(make_eval_fn(network, config), state.params, heldout_split, library, normaliser, config)
+  heldout = evaluate(eval_fn, state.params, heldout_split, library, normaliser, config)
   summary = {"family": config.family, "mode": config.diffusion.mode, "encoder": config.model.encoder,
              "device": str(jax.devices()[0].device_kind), "num_devices": jax.device_count(),
              "seed": config.seed, "train_samples": len(train_split), "heldout_samples": len(heldout_split),
-             "steps": config.train.num_steps, "steps_this_run": config.train.num_steps - start_step,
+             "steps": last_step, "steps_this_run": last_step - start_step,
              "batch_size": config.train.batch_size, "train_samples_per_s": samples_per_s,
              "first_loss": history[0]["loss"] if history else None,
-             "last_loss": history[-1]["loss"] if history else None, "heldout": heldout}
+             "last_loss": history[-1]["loss"] if history else None, "heldout_at_start": initial, "heldout": heldout}
   with open(os.path.join(workdir, "eval.json"), "w") as f:
     json.dump(summary, f, indent=1)
   plot_metrics(metrics_path, os.path.join(workdir, "loss.png"))

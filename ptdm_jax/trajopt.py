@@ -3,7 +3,7 @@
 One candidate's cost is written once (`objective`): jerk + time + smoothed penalties on the dynamic
 limits, joint limits, base clearance on the 2-D field, arm clearance on the 3-D grid and
 self-collision, plus an augmented-Lagrangian term that brings the final base position to the goal.
-`optimize` runs optax's L-BFGS on all candidates of one problem at once (vmap), stops as soon as one
+`optimize` runs L-BFGS on all candidates of one problem at once (vmap), stops as soon as one
 candidate passes the acceptance test and keeps the shortest feasible one; vmap it again over problems.
 """
 
@@ -13,8 +13,8 @@ import dataclasses
 from typing import NamedTuple
 
 import jax
+import jax.flatten_util
 import jax.numpy as jnp
-import optax
 from flax import struct
 
 from ptdm_jax import robot as robot_lib
@@ -35,6 +35,7 @@ class TrajOptConfig:
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
   lbfgs_memory: int = 10
+  armijo: float = 1e-4  # sufficient-decrease fraction of the line search
   # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
   # joint limits 500); dynamic-limit penalties act on dimensionless ratios.
   w_jerk: float = 1.0
@@ -284,7 +285,62 @@ class Result(NamedTuple):
   assessment: Assessment  # (C,) acceptance test of every candidate
   best: jax.Array  # index of the shortest feasible candidate (the least bad one if none is feasible)
   success: jax.Array  # bool: some candidate passed
-  iterations: jax.Array  # L-BFGS iterations run
+  iterations: jax.Array  # solver iterations run (one cost evaluation per candidate each)
+
+
+class _Search(NamedTuple):
+  """L-BFGS state of one candidate over its flattened variables (D); memory slot 0 is the newest pair."""
+
+  x: jax.Array  # (D,) accepted point
+  value: jax.Array  # cost at x
+  grad: jax.Array  # (D,)
+  direction: jax.Array  # (D,)
+  step: jax.Array  # trial step along the direction
+  s: jax.Array  # (m, D) accepted steps
+  y: jax.Array  # (m, D) their gradient changes
+  rho: jax.Array  # (m,) 1 / (s . y); 0 marks an empty slot
+
+
+def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
+  """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length."""
+  q, alphas = grad, []
+  for k in range(s.shape[0]):
+    alphas.append(rho[k] * jnp.dot(s[k], q))
+    q = q - alphas[-1] * y[k]
+  first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.linalg.norm(grad), 1e-12))
+  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * jnp.dot(y[0], y[0]) + 1e-30), first)
+  r = gamma * q
+  for k in reversed(range(s.shape[0])):
+    r = r + (alphas[k] - rho[k] * jnp.dot(y[k], r)) * s[k]
+  return -r
+
+
+def _search_step(search: _Search, value: jax.Array, grad: jax.Array, config: TrajOptConfig) -> _Search:
+  """Takes the evaluated trial point x + step d (Armijo) or backtracks by safeguarded quadratic interpolation.
+
+  Each iteration costs exactly one evaluation, so a batch of candidates never waits on another's line
+  search. Pairs with too little curvature are not stored, which keeps the inverse Hessian positive definite.
+  """
+  slope = jnp.dot(search.grad, search.direction)
+  trial = search.x + search.step * search.direction
+  accept = jnp.isfinite(value) & (value <= search.value + config.armijo * search.step * slope)
+  ds, dy = trial - search.x, grad - search.grad
+  sy = jnp.dot(ds, dy)
+  store = accept & (sy > 1e-8 * jnp.linalg.norm(ds) * jnp.linalg.norm(dy))
+  push = lambda memory, new: jnp.where(store, jnp.concatenate([new[None], memory[:-1]]), memory)
+  s, y = push(search.s, ds), push(search.y, dy)
+  rho = push(search.rho, 1.0 / jnp.where(store, sy, 1.0))
+  x = jnp.where(accept, trial, search.x)
+  new_value = jnp.where(accept, value, search.value)
+  new_grad = jnp.where(accept, grad, search.grad)
+  excess = value - search.value - search.step * slope  # > 0 when Armijo fails on a finite value
+  shrink = jnp.clip(-0.5 * slope * search.step / jnp.where(excess > 0.0, excess, 1.0), 0.1, 0.5)
+  step = jnp.where(accept, 1.0, jnp.where(jnp.isfinite(value), shrink, 0.1) * search.step)
+  # Stalled: forget the memory and restart from the (capped) steepest descent.
+  stalled = step < 1e-6
+  s, y, rho = (jnp.where(stalled, jnp.zeros_like(a), a) for a in (s, y, rho))
+  direction = jnp.where(accept | stalled, _lbfgs_direction(new_grad, s, y, rho), search.direction)
+  return _Search(x, new_value, new_grad, direction, jnp.where(stalled, 1.0, step), s, y, rho)
 
 
 def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
@@ -293,37 +349,44 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
   `params` and `candidates` carry a leading candidate axis. Jit with `config` static; vmap over problems.
   """
-  solver = optax.lbfgs(memory_size=config.lbfgs_memory)
   num_candidates = candidates.goal_yaw.shape[0]
+  _, unravel = jax.flatten_util.ravel_pytree(jax.tree.map(lambda a: a[0], params))
+  unravel_all = jax.vmap(unravel)
 
-  def one_step(p, state, multiplier, penalty, candidate):
-    f = lambda x: objective(x, multiplier, penalty, candidate, problem, config)
-    value, grad = jax.value_and_grad(f)(p)
-    updates, state = solver.update(grad, state, p, value=value, grad=grad, value_fn=f)
-    return optax.apply_updates(p, updates), state
+  def value_and_grad(x, multiplier, penalty, candidate):
+    return jax.value_and_grad(lambda v: objective(unravel(v), multiplier, penalty, candidate, problem, config))(x)
 
-  step_all = jax.vmap(one_step)
+  value_and_grad_all = jax.vmap(value_and_grad)
+  step_all = jax.vmap(_search_step, (0, 0, 0, None))
   assess_all = jax.vmap(assess, (0, 0, None, None))
 
-  def residuals(p):
-    final = jax.vmap(lambda x, c: traj_lib.final_xy(build_trajectory(x, c, problem),
-                                                    config.num_pieces * config.samples_per_piece))(p, candidates)
+  def iterate(search, multiplier, penalty):
+    trial = search.x + search.step[:, None] * search.direction
+    value, grad = value_and_grad_all(trial, multiplier, penalty, candidates)
+    return step_all(search, value, grad, config)
+
+  def restart(search, multiplier, penalty):
+    """Re-evaluates the accepted points under new multipliers; the memory carries over."""
+    value, grad = value_and_grad_all(search.x, multiplier, penalty, candidates)
+    direction = jax.vmap(_lbfgs_direction)(grad, search.s, search.y, search.rho)
+    return search._replace(value=value, grad=grad, direction=direction, step=jnp.ones_like(value))
+
+  def residuals(x):
+    final = jax.vmap(lambda v, c: traj_lib.final_xy(build_trajectory(unravel(v), c, problem),
+                                                    config.num_pieces * config.samples_per_piece))(x, candidates)
     return final - problem.goal[:2]
 
-  costs_all = jax.vmap(objective, (0, 0, 0, 0, None, None))
-
   def body(carry):
-    p, state, multiplier, penalty, iteration, _, previous_cost, _ = carry
-    p, state = jax.lax.fori_loop(
-        0, config.check_every, lambda _, ps: step_all(ps[0], ps[1], multiplier, penalty, candidates), (p, state))
-    cost = costs_all(p, multiplier, penalty, candidates, problem, config)
-    converged = (previous_cost - cost) <= config.converged_fraction * jnp.abs(cost)
-    residual = residuals(p)
+    search, multiplier, penalty, iteration, _, previous_cost, _ = carry
+    search = jax.lax.fori_loop(0, config.check_every, lambda _, s: iterate(s, multiplier, penalty), search)
+    converged = (previous_cost - search.value) <= config.converged_fraction * jnp.abs(search.value)
+    residual = residuals(search.x)
     far = jnp.linalg.norm(residual, axis=-1) > config.goal_tolerance
     multiplier = multiplier + penalty[:, None] * residual
     penalty = jnp.where(far, jnp.minimum(penalty * config.penalty_growth, config.penalty_max), penalty)
-    assessment = assess_all(p, candidates, problem, config)
-    return p, state, multiplier, penalty, iteration + config.check_every, assessment, cost, converged
+    search = restart(search, multiplier, penalty)
+    assessment = assess_all(unravel_all(search.x), candidates, problem, config)
+    return search, multiplier, penalty, iteration + config.check_every, assessment, search.value, converged
 
   def cond(carry):
     *_, iteration, assessment, _, converged = carry
@@ -332,16 +395,17 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
   multiplier = jnp.zeros((num_candidates, 2))
   penalty = jnp.full((num_candidates,), config.penalty_init)
-  initial = (params, jax.vmap(solver.init)(params), multiplier, penalty, jnp.asarray(0),
-             assess_all(params, candidates, problem, config),
-             costs_all(params, multiplier, penalty, candidates, problem, config),
-             jnp.zeros((num_candidates,), bool))
-  p, _, _, _, iterations, assessment, _, _ = jax.lax.while_loop(cond, body, initial)
+  x = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(params)
+  memory = jnp.zeros((num_candidates, config.lbfgs_memory, x.shape[1]), x.dtype)
+  search = restart(_Search(x, None, None, None, None, memory, memory, memory[..., 0]), multiplier, penalty)
+  initial = (search, multiplier, penalty, jnp.asarray(0), assess_all(params, candidates, problem, config),
+             search.value, jnp.zeros((num_candidates,), bool))
+  search, _, _, iterations, assessment, _, _ = jax.lax.while_loop(cond, body, initial)
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.maximum(-assessment.min_base_clearance, 0.0)
              + jnp.maximum(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
              + assessment.goal_error)
   score = jnp.where(assessment.feasible, assessment.duration, 1e6 + jnp.nan_to_num(badness, nan=1e6))
-  return Result(p, assessment, jnp.argmin(score), jnp.any(assessment.feasible), iterations)
+  return Result(unravel_all(search.x), assessment, jnp.argmin(score), jnp.any(assessment.feasible), iterations)
 
 
 def best_trajectory(result: Result, candidates: Candidate, problem: PlanningProblem) -> traj_lib.Trajectory:

@@ -1,0 +1,212 @@
+"""The paper's comparison, every method on every family: S.R., T.P. (median, p95), T.D., P.R., D.S.
+
+  python -m experiments.benchmark                       # shipped checkpoints, built-in held-out problems
+  python -m experiments.benchmark --families cuboids --methods ptdm,classical --num 50 --samples 5
+
+Held-out problems come from `envgen.heldout` (fixed seed, disjoint from the engine's training seeds).
+Success is strict: the planner's verdict, then the MJX referee on every 0.01 s state (whole body against
+the scene, self-collision), untimed. T.P. is per query at batch 1, after compilation, network and
+optimisation included. P.R. is T.D. over the classical planner's T.D. on the problems both solved.
+D.S. is measured on the raw network paths for 2..6 samples; T.P. against the sample count on a subset.
+Writes results/benchmark_<device>.json and results/benchmark_<device>_*.png, and prints the table.
+Without a GPU the defaults finish in about 15 minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import jax
+import numpy as np
+from tqdm import tqdm
+
+from envgen import heldout
+from ptdm_jax import benchmarking, metrics
+from ptdm_jax import planner as planner_lib
+from ptdm_jax import scene as scene_lib
+
+ALL_METHODS = ("ptdm", "ptdm-pspace", "ptdm-attention", "atdm", "ddpm", "classical", "ompl")
+FAMILIES = ("cuboids", "mixed", "indoor")
+
+
+def make_planner(method: str, family: str, args) -> planner_lib.Planner:
+  kwargs = {}
+  if method in planner_lib.LEARNED_METHODS:
+    checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
+                  if args.checkpoints else None)
+    kwargs = dict(checkpoint=checkpoint, family=family, num_samples=args.samples)
+  return planner_lib.Planner(method, **kwargs)
+
+
+def plan_all(planner, problems, desc: str) -> list:
+  planner.plan([problems[0].scene], [problems[0].start], [problems[0].goal])  # compile outside the timing
+  return [planner.plan([p.scene], [p.start], [p.goal], ids=[p.id])[0]
+          for p in tqdm(problems, desc=desc, unit="plan", file=sys.stderr, leave=False)]
+
+
+def batched_rate(planner, problems, batch: int) -> float:
+  """Plans per second when planning `batch` problems per call (the last chunk padded)."""
+  chunks = [problems[i:i + batch] for i in range(0, len(problems), batch)]
+  chunks = [c + [c[0]] * (batch - len(c)) for c in chunks]
+  planner.plan([p.scene for p in chunks[0]], [p.start for p in chunks[0]], [p.goal for p in chunks[0]])
+  total_ms = sum(o.plan_time_ms for c in chunks
+                 for o in planner.plan([p.scene for p in c], [p.start for p in c], [p.goal for p in c]))
+  return len(chunks) * batch / (total_ms / 1e3)
+
+
+def diversity(method: planner_lib.LearnedMethod, problems, counts) -> dict:
+  """Mean D.S. of the raw network paths per sample count."""
+  out = {}
+  scenes = [p.scene for p in problems]
+  capacity = scene_lib.capacity_bucket(tuple(int(c) for c in np.max([s.counts() for s in scenes], axis=0)))
+  batch = scene_lib.stack_scenes([scene_lib.pad_scene(s, capacity) for s in scenes])
+  prepared = jax.vmap(planner_lib.prepare)(batch, np.stack([p.start for p in problems]).astype(np.float32),
+                                           np.stack([p.goal for p in problems]).astype(np.float32))
+  for n in counts:
+    paths = method.sample_paths(prepared, n)
+    out[n] = float(np.mean([metrics.diversity_score(paths[i], scenes[i]) for i in range(len(problems))]))
+  return out
+
+
+def row_of(problems, outputs) -> dict:
+  strict = np.array([benchmarking.strict_success(p, o) for p, o in zip(problems, outputs)])
+  times = np.array([o.plan_time_ms for o in outputs])
+  durations = np.array([o.duration_s if s else np.nan for o, s in zip(outputs, strict)], dtype=float)
+  return {"problems": len(outputs), "success_rate": float(np.mean(strict)),
+          "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),
+          "duration_s_mean": float(np.nanmean(durations)) if np.any(strict) else None,
+          "durations": durations.tolist()}
+
+
+def print_table(result: dict) -> None:
+  header = f"{'family':8} {'method':15} {'S.R.%':>6} {'T.P.med ms':>11} {'T.P.p95 ms':>11} {'T.D. s':>7} {'P.R.':>6} {'D.S.':>6}"
+  print(header)
+  print("-" * len(header))
+  for family, rows in result["families"].items():
+    for method, r in rows.items():
+      if "skipped" in r:
+        print(f"{family:8} {method:15} skipped: {r['skipped']}")
+        continue
+      fmt = lambda v, spec: format(v, spec) if v is not None else "-"
+      ds = r.get("diversity", {}).get(str(result["samples"]))
+      print(f"{family:8} {method:15} {100 * r['success_rate']:6.1f} {r['plan_time_ms_median']:11.1f} "
+            f"{r['plan_time_ms_p95']:11.1f} {fmt(r['duration_s_mean'], '7.2f')} "
+            f"{fmt(r.get('planning_ratio'), '6.3f')} {fmt(ds, '6.3f')}")
+
+
+def plot(result: dict, prefix: str) -> list[str]:
+  import matplotlib
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
+  paths = []
+  fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+  for family, rows in result["families"].items():
+    for method, r in rows.items():
+      if r.get("diversity"):
+        n = sorted(int(k) for k in r["diversity"])
+        axes[0].plot(n, [r["diversity"][str(k)] for k in n], marker="o", label=f"{family} {method}")
+      if r.get("plan_time_by_samples"):
+        n = sorted(int(k) for k in r["plan_time_by_samples"])
+        axes[1].plot(n, [r["plan_time_by_samples"][str(k)] for k in n], marker="o", label=f"{family} {method}")
+  axes[0].set(xlabel="samples", ylabel="D.S.", title="diversity")
+  axes[1].set(xlabel="samples", ylabel="median T.P. (ms)", title="planning time")
+  for ax in axes:
+    if ax.lines:
+      ax.legend(fontsize=6)
+  fig.suptitle(result["device"], fontsize=8)
+  fig.tight_layout()
+  paths.append(prefix + "_samples.png")
+  fig.savefig(paths[-1], dpi=110)
+  plt.close(fig)
+
+  encoders = ("ptdm", "ptdm-pspace", "ptdm-attention")
+  fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+  families = list(result["families"])
+  width = 0.8 / len(encoders)
+  for i, enc in enumerate(encoders):
+    sr = [result["families"][f].get(enc, {}).get("success_rate", np.nan) for f in families]
+    pr = [result["families"][f].get(enc, {}).get("planning_ratio", np.nan) or np.nan for f in families]
+    x = np.arange(len(families)) + i * width
+    axes[0].bar(x, 100 * np.asarray(sr, float), width, label=enc)
+    axes[1].bar(x, np.asarray(pr, float), width, label=enc)
+  for ax, name in zip(axes, ("S.R. (%)", "P.R.")):
+    ax.set_xticks(np.arange(len(families)) + 0.4 - width / 2, families)
+    ax.set_title(name)
+    ax.legend(fontsize=7)
+  fig.suptitle(result["device"], fontsize=8)
+  fig.tight_layout()
+  paths.append(prefix + "_encoders.png")
+  fig.savefig(paths[-1], dpi=110)
+  plt.close(fig)
+  return paths
+
+
+def main(argv=None) -> int:
+  parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+  parser.add_argument("--families", default=",".join(FAMILIES))
+  parser.add_argument("--methods", default=",".join(ALL_METHODS))
+  parser.add_argument("--num", type=int, default=None, help="held-out problems per family (default: 1000 on "
+                      "a GPU, 4 on a CPU)")
+  parser.add_argument("--samples", type=int, default=5, help="network samples per query (learned methods)")
+  parser.add_argument("--sample-counts", default="2,3,4,5,6", help="sample counts of the D.S./T.P. sweep")
+  parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep")
+  parser.add_argument("--batch", type=int, default=1, help="> 1: also measure plans/s at this batch size")
+  parser.add_argument("--checkpoints", default=None, help="folder of model folders (default: assets/checkpoints)")
+  parser.add_argument("--out", default="results")
+  parser.add_argument("--seed", type=int, default=heldout.HELDOUT_SEED)
+  args = parser.parse_args(argv)
+  on_gpu = jax.devices()[0].platform != "cpu"
+  num = args.num or (1000 if on_gpu else 4)
+  methods = [m for m in args.methods.split(",") if m]
+  unknown = [m for m in methods if m not in ALL_METHODS]
+  if unknown:
+    parser.error(f"--methods: unknown {unknown}; valid: {list(ALL_METHODS)}")
+  counts = [int(c) for c in args.sample_counts.split(",") if c]
+  sweep_problems = args.sweep_problems or min(num, 20 if on_gpu else 2)
+  print(f"device: {benchmarking.device_name()}  problems/family: {num}  seed: {args.seed}", file=sys.stderr)
+
+  result = {"seed": args.seed, "num": num, "samples": args.samples, "batch": args.batch, "families": {}}
+  # Classical first: P.R. divides by its durations.
+  order = sorted(methods, key=lambda m: m != "classical")
+  for family in args.families.split(","):
+    problems = heldout.heldout_problems(family, num, args.seed)
+    rows = result["families"].setdefault(family, {})
+    for method in order:
+      try:
+        planner = make_planner(method, family, args)
+      except ValueError as err:  # a missing checkpoint or package: report, go on
+        rows[method] = {"skipped": str(err)}
+        print(f"{family} {method}: skipped ({err})", file=sys.stderr)
+        continue
+      row = row_of(problems, plan_all(planner, problems, f"{family} {method}"))
+      if args.batch > 1:
+        row["plans_per_s_batched"] = batched_rate(planner, problems, args.batch)
+      if isinstance(planner.method, planner_lib.LearnedMethod):
+        row["diversity"] = {str(k): v for k, v in diversity(planner.method, problems, counts).items()}
+        by_samples = {}
+        for n in counts:
+          swept = make_planner(method, family, argparse.Namespace(**{**vars(args), "samples": n}))
+          by_samples[str(n)] = float(np.median([o.plan_time_ms for o in plan_all(swept, problems[:sweep_problems],
+                                                                                   f"{method} x{n}")]))
+        row["plan_time_by_samples"] = by_samples
+      rows[method] = row
+      print(f"{family} {method}: S.R. {100 * row['success_rate']:.1f}%  T.P. {row['plan_time_ms_median']:.1f} ms",
+            file=sys.stderr)
+    classical = rows.get("classical", {})
+    if "durations" in classical:
+      for method, row in rows.items():
+        if "durations" in row and method != "classical":
+          row["planning_ratio"] = metrics.planning_ratio(np.array(row["durations"]),
+                                                         np.array(classical["durations"]))
+  path = benchmarking.write_result("benchmark", result, args.out)
+  print_table(result)
+  for p in plot(result, path[:-len(".json")]):
+    print(f"wrote {p}", file=sys.stderr)
+  print(f"wrote {path}", file=sys.stderr)
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())
