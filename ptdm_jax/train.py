@@ -219,24 +219,39 @@ def loss_fn(params, network, picked: Split, inputs, key, schedule, primitives_st
 # Steps
 
 
-def make_mesh() -> jax.sharding.Mesh:
+def make_mesh(num_devices: int | None = None) -> jax.sharding.Mesh:
+  """A 1-D data-parallel mesh over the first `num_devices` devices (default: all, of every host)."""
+  devices = np.asarray(jax.devices()[:num_devices or jax.device_count()])
   # Auto axes: the compiler propagates the batch sharding from the sampled rows through the step.
-  return jax.make_mesh((jax.device_count(),), ("data",), axis_types=(jax.sharding.AxisType.Auto,))
+  return jax.sharding.Mesh(devices, ("data",), axis_types=(jax.sharding.AxisType.Auto,))
+
+
+def make_batch_fn(config, mesh):
+  """Jitted `(split, key) -> (picked rows, network inputs)` of one training batch, its leading axis split
+  over the mesh's devices (each device builds and holds batch_size / num_devices samples)."""
+  batch_sharding = NamedSharding(mesh, P("data"))
+
+  def batch_fn(split: Split, key):
+    k_rows, k_points = jax.random.split(key)
+    rows = jax.random.randint(k_rows, (config.train.batch_size,), 0, split.start.shape[0])
+    rows = jax.lax.with_sharding_constraint(rows, batch_sharding)
+    return batch_inputs(split, rows, k_points, config.num_points)
+
+  return jax.jit(batch_fn, out_shardings=batch_sharding)
 
 
 def make_train_step(network, optimizer, schedule, config, mesh):
-  """The jitted, state-donating train step `(state, split, library, normaliser, base_key) -> (state, metrics)`."""
-  batch_sharding = NamedSharding(mesh, P("data"))
+  """The jitted, state-donating update `(state, batch, library, normaliser, key) -> (state, metrics)`.
+
+  The batch comes from `make_batch_fn`, sharded over devices; parameters and optimiser state are
+  replicated, so the compiler all-reduces the gradients.
+  """
   replicated = NamedSharding(mesh, P())
 
-  def step_fn(state: TrainState, split: Split, library, normaliser, base_key):
-    key = jax.random.fold_in(base_key, state.step)
-    k_rows, k_points, k_loss = jax.random.split(key, 3)
-    rows = jax.random.randint(k_rows, (config.train.batch_size,), 0, split.start.shape[0])
-    rows = jax.lax.with_sharding_constraint(rows, batch_sharding)  # the batch axis is split over devices
-    picked, inputs = batch_inputs(split, rows, k_points, config.num_points)
+  def step_fn(state: TrainState, batch, library, normaliser, key):
+    picked, inputs = batch
     primitives_std = primitives.standardise(normaliser, library.paths)
-    grads, metrics = jax.grad(loss_fn, has_aux=True)(state.params, network, picked, inputs, k_loss, schedule,
+    grads, metrics = jax.grad(loss_fn, has_aux=True)(state.params, network, picked, inputs, key, schedule,
                                                      primitives_std, normaliser, config)
     updates, opt_state = optimizer.update(grads, state.opt_state, state.params)
     params = optax.apply_updates(state.params, updates)
@@ -244,6 +259,11 @@ def make_train_step(network, optimizer, schedule, config, mesh):
     return TrainState(state.step + 1, params, opt_state), metrics
 
   return jax.jit(step_fn, donate_argnums=0, out_shardings=(replicated, replicated))
+
+
+def step_keys(base_key: jax.Array, step: int) -> tuple[jax.Array, jax.Array]:
+  """(batch key, loss key) of a step: the step number folded into the run's key."""
+  return tuple(jax.random.split(jax.random.fold_in(base_key, step)))
 
 
 def init_state(network, optimizer, config, mesh) -> TrainState:
@@ -369,6 +389,7 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
   eval_fn = make_eval_fn(network, config)
   initial = evaluate(eval_fn, state.params, heldout_split, library, normaliser, config) if start_step == 0 else None
   step_fn = make_train_step(network, optimizer, schedule, config, mesh)
+  batch_fn = make_batch_fn(config, mesh)
   base_key = jax.random.key(config.seed)
   metrics_path = os.path.join(workdir, METRICS_FILE)
   history, previous, timer_start, timed_steps = [], None, None, 0
@@ -384,7 +405,8 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
   bar = tqdm(range(start_step, config.train.num_steps), initial=start_step, total=config.train.num_steps,
              unit="step", disable=not progress, file=sys.stderr)
   for step in bar:
-    state, metrics = step_fn(state, train_split, library, normaliser, base_key)
+    batch_key, loss_key = step_keys(base_key, step)
+    state, metrics = step_fn(state, batch_fn(train_split, batch_key), library, normaliser, loss_key)
     if step == start_step + 1:  # the first step compiles: time from the second on
       jax.block_until_ready(metrics)
       timer_start, timed_steps = time.perf_counter(), 0

@@ -30,8 +30,8 @@ class TrajOptConfig:
   num_pieces: int = 16
   samples_per_piece: int = 6  # penalty samples per spline piece
   check_samples_per_piece: int = 16  # denser samples for the acceptance test
-  max_iterations: int = 300
-  check_every: int = 10  # iterations between acceptance tests and multiplier updates
+  max_iterations: int = 300  # one cost evaluation per candidate each (line-search trials included)
+  check_every: int = 20  # iterations between acceptance tests and multiplier updates
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
   lbfgs_memory: int = 10

@@ -15,48 +15,6 @@ from ptdm_jax import scene as scene_lib
 from ptdm_jax import train
 from ptdm_jax.models import PTDMNetwork, point_encoder
 
-NUM_SAMPLES = 48
-
-
-def _synthetic_dataset(directory: str) -> None:
-  """A small dataset of one-box rooms: straight base paths, joints interpolated (deterministic)."""
-  rng = np.random.default_rng(0)
-  scenes, starts, goals, paths = [], [], [], []
-  for i in range(NUM_SAMPLES):
-    box = ((rng.uniform(-3, 3), rng.uniform(-3, 3), 0.4), (0.6, 0.6, 0.8), 0.0)
-    scenes.append(scene_lib.make_scene(boxes=scene_lib.room_walls() + [box], capacity=(6, 1, 1)))
-    start = np.concatenate([rng.uniform(-3.5, 3.5, 2), rng.uniform(-np.pi, np.pi, 1), robot_lib.DDMOMA.tucked_joints])
-    goal = np.concatenate([rng.uniform(-3.5, 3.5, 2), rng.uniform(-np.pi, np.pi, 1),
-                           rng.uniform(-0.5, 0.5, 7)])
-    s = np.linspace(0, 1, 64)[:, None]
-    path = start * (1 - s) + goal * s
-    # A sideways bend set by the goal's heading relative to the task direction: learnable from the inputs.
-    alpha = np.arctan2(*(goal[1::-1] - start[1::-1]))
-    bend = 0.3 * np.hypot(*(goal[:2] - start[:2])) * np.cos(goal[2] - alpha) * np.sin(np.pi * s[:, 0])
-    path[:, :2] += bend[:, None] * np.array([-np.sin(alpha), np.cos(alpha)])
-    starts.append(start), goals.append(goal), paths.append(path)
-  shard = data_lib.Shard(jax.tree.map(np.asarray, scene_lib.stack_scenes(scenes)),
-                         np.array(starts, np.float32), np.array(goals, np.float32), np.array(paths, np.float32),
-                         np.ones(NUM_SAMPLES, np.float32), np.array(["synthetic"] * NUM_SAMPLES),
-                         np.array([str(i) for i in range(NUM_SAMPLES)]))
-  os.makedirs(directory, exist_ok=True)
-  data_lib.write_shard(data_lib.shard_path(directory, 0), shard)
-
-
-@pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory):
-  root = tmp_path_factory.mktemp("learned")
-  _synthetic_dataset(str(root / "data"))
-  config = configs.get("cuboids:smoke")
-  config.data.dir = str(root / "data")
-  config.train.num_steps = 60
-  config.train.checkpoint_every = 30
-  config.train.eval_batch_size = 8
-  workdir = str(root / "run")
-  first = train.train_and_evaluate(config, workdir, progress=False)
-  return config, workdir, first
-
-
 def test_smoke_training_lowers_the_loss_and_resumes(smoke_run):
   config, workdir, first = smoke_run
   before, after = first["heldout_at_start"], first["heldout"]
@@ -106,10 +64,12 @@ def test_train_step_compiles_once(smoke_run):
   train_split, _, library, normaliser = train.load_data(config, smoke_run[1])
   network, optimizer, mesh = train.make_network(config), train.make_optimizer(config), train.make_mesh()
   step = train.make_train_step(network, optimizer, train.make_schedule(config), config, mesh)
+  batch_fn = train.make_batch_fn(config, mesh)
   state = train.init_state(network, optimizer, config, mesh)
-  for _ in range(3):
-    state, _ = step(state, train_split, library, normaliser, jax.random.key(0))
-  assert step._cache_size() == 1
+  for i in range(3):
+    batch_key, loss_key = train.step_keys(jax.random.key(0), i)
+    state, _ = step(state, batch_fn(train_split, batch_key), library, normaliser, loss_key)
+  assert step._cache_size() == 1 and batch_fn._cache_size() == 1
   assert int(state.step) == 3
 
 

@@ -1,0 +1,73 @@
+"""Learned methods through the planner API: easy problems solved, impossible ones refused, batch ==
+single, and clear errors for wrong checkpoints. Models are the tiny smoke runs of conftest."""
+
+import jax
+import numpy as np
+import pytest
+
+from ptdm_jax import clearance
+from ptdm_jax import planner as planner_lib
+from ptdm_jax import robot as robot_lib
+from ptdm_jax import scene as scene_lib
+
+CAPACITY = (8, 1, 1)
+TUCKED = list(robot_lib.DDMOMA.tucked_joints)
+RING = [((2.5, 1.0, 0.5), (2.0, 0.1, 1.0), 0.0), ((2.5, -1.0, 0.5), (2.0, 0.1, 1.0), 0.0),
+        ((1.5, 0.0, 0.5), (0.1, 2.0, 1.0), 0.0), ((3.5, 0.0, 0.5), (0.1, 2.0, 1.0), 0.0)]
+
+
+def _scene(boxes):
+  return scene_lib.make_scene(boxes=scene_lib.room_walls() + boxes, capacity=CAPACITY)
+
+
+EASY = (_scene([]), [-2.0, 0.5, 0.0] + TUCKED, [2.0, -0.5, 0.3] + TUCKED)
+ENCLOSED = (_scene(RING), [-2.5, 0.0, 0.0] + TUCKED, [2.5, 0.0, 0.0] + TUCKED)
+
+
+def _plan(planner, problems):
+  return planner.plan([p[0] for p in problems], [p[1] for p in problems], [p[2] for p in problems])
+
+
+@pytest.fixture(scope="module")
+def ptdm_planner(smoke_run):
+  return planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3)
+
+
+def _check_plan(out, scene):
+  assert out.success, out.info
+  states = np.asarray(out.states)
+  np.testing.assert_allclose(states[-1, :2], EASY[2][:2], atol=0.011)
+  clear = jax.vmap(lambda s: clearance.state_clearances(scene, s))(states.astype(np.float32))
+  assert all(float(np.min(v)) >= 0.0 for v in clear)
+
+
+def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planner):
+  easy, enclosed = _plan(ptdm_planner, [EASY, ENCLOSED])
+  _check_plan(easy, EASY[0])
+  assert not enclosed.success and enclosed.states is None
+  (alone,) = _plan(ptdm_planner, [EASY])
+  assert alone.success
+  np.testing.assert_allclose(alone.duration_s, easy.duration_s, rtol=0.01)
+
+
+@pytest.mark.parametrize("method", ["atdm", "ddpm"])
+def test_baselines_solve_an_easy_problem(method, smoke_run, smoke_ddpm_dir):
+  checkpoint = smoke_ddpm_dir if method == "ddpm" else smoke_run[1]
+  planner = planner_lib.Planner(method, checkpoint=checkpoint, num_samples=3, ddpm_steps=5)
+  easy, enclosed = _plan(planner, [EASY, ENCLOSED])
+  _check_plan(easy, EASY[0])
+  assert not enclosed.success
+
+
+def test_wrong_checkpoints_give_clear_errors(smoke_run, tmp_path):
+  with pytest.raises(ValueError, match="not a folder"):
+    planner_lib.Planner("ptdm", checkpoint=str(tmp_path / "nowhere"))
+  with pytest.raises(ValueError, match="diffusion.mode"):
+    planner_lib.Planner("ddpm", checkpoint=smoke_run[1])
+  with pytest.raises(ValueError, match="model.encoder"):
+    planner_lib.Planner("ptdm-pspace", checkpoint=smoke_run[1])
+  with pytest.raises(ValueError, match="num_samples"):
+    planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=99)
+  (tmp_path / "empty").mkdir()
+  with pytest.raises(ValueError, match="config.json"):
+    planner_lib.Planner("ptdm", checkpoint=str(tmp_path / "empty"))
