@@ -48,11 +48,16 @@ class EngineConfig:
     return int(np.ceil(self.max_duration / self.check_dt))
 
 
-def _chunk_on_device(key: jax.Array, family_config, config: EngineConfig):
+def chunk_keys(seed: int, index: int, batch: int) -> tuple[jax.Array, jax.Array]:
+  """(scene keys, problem keys), each (batch,), of chunk `index`: a pure function of (seed, index)."""
+  k_scene, k_problem = jax.random.split(jax.random.fold_in(jax.random.key(seed), index))
+  return jax.random.split(k_scene, batch), jax.random.split(k_problem, batch)
+
+
+def _chunk_on_device(scene_keys: jax.Array, problem_keys: jax.Array, family_config, config: EngineConfig):
   """Everything of one chunk that runs on the device; returns arrays with a leading batch axis."""
-  k_scene, k_problem = jax.random.split(key)
-  scenes = jax.vmap(families.generate, (0, None))(jax.random.split(k_scene, config.batch), family_config)
-  starts, goals, ok = jax.vmap(problems_lib.sample_problem)(jax.random.split(k_problem, config.batch), scenes)
+  scenes = jax.vmap(families.generate, (0, None))(scene_keys, family_config)
+  starts, goals, ok = jax.vmap(problems_lib.sample_problem)(problem_keys, scenes)
   problems = jax.vmap(planner_lib.prepare)(scenes, starts, goals)
   out = jax.vmap(classical.plan, (0, None))(problems, config.classical)
   trajectories = jax.vmap(trajopt.best_trajectory)(out.result, out.candidates, problems)
@@ -65,18 +70,25 @@ def _chunk_on_device(key: jax.Array, family_config, config: EngineConfig):
 class Engine:
   """Compiled chunk generator of one family; `run` writes shards until `num` valid samples exist."""
 
-  def __init__(self, family: str, config: EngineConfig = EngineConfig(), seed: int = 0):
+  def __init__(self, family: str, config: EngineConfig = EngineConfig(), seed: int = 0,
+               num_devices: int | None = None):
     self.family = family
     self.family_config = families.family_config(family)
     self.config = config
     self.seed = seed
-    self._device_chunk = jax.jit(_chunk_on_device, static_argnums=2)
+    # The chunk's batch is split over this host's devices; the compiler partitions the whole pipeline.
+    devices = np.asarray(jax.local_devices()[:num_devices or jax.local_device_count()])
+    if config.batch % devices.size:
+      raise ValueError(f"batch: {config.batch} is not divisible by the {devices.size} devices")
+    self._keys_sharding = jax.sharding.NamedSharding(jax.sharding.Mesh(devices, ("data",)),
+                                                     jax.sharding.PartitionSpec("data"))
+    self._device_chunk = jax.jit(_chunk_on_device, static_argnums=3)
     self.rejects = collections.Counter()
 
   def chunk(self, index: int) -> data_lib.Shard:
     """The valid samples of chunk `index` (deterministic in (seed, index))."""
-    key = jax.random.fold_in(jax.random.key(self.seed), index)
-    out = jax.device_get(self._device_chunk(key, self.family_config, self.config))
+    keys = jax.device_put(chunk_keys(self.seed, index, self.config.batch), self._keys_sharding)
+    out = jax.device_get(self._device_chunk(*keys, self.family_config, self.config))
     ok = out["problem_ok"].copy()
     self.rejects["no_problem"] += int(np.sum(~ok))
     for reason, passed in (("no_route", out["route_ok"]), ("optimizer", out["solved"]),
@@ -99,8 +111,12 @@ class Engine:
         expert=np.array(["classical"] * len(keep)),
         problem_id=np.array([f"{self.family}-{self.seed}-{index}-{i}" for i in keep]))
 
-  def run(self, num: int, out_dir: str, progress: bool = True) -> dict:
-    """Writes shards into `out_dir` until at least `num` valid samples exist; resumes from existing shards."""
+  def run(self, num: int, out_dir: str, progress: bool = True, worker: int = 0, num_workers: int = 1) -> dict:
+    """Writes shards into `out_dir` until at least `num` valid samples exist; resumes from existing shards.
+
+    With `num_workers` > 1 (several hosts, or several processes), worker `worker` writes its own share of
+    the chunks into the same folder; run `--index-only` once all are done to write the merged index.
+    """
     os.makedirs(out_dir, exist_ok=True)
     meta_path = os.path.join(out_dir, "engine.json")
     meta = {"family": self.family, "seed": self.seed, "batch": self.config.batch, "check_dt": self.config.check_dt}
@@ -112,9 +128,16 @@ class Engine:
     else:
       with open(meta_path, "w") as f:
         json.dump(meta, f)
-    have = {os.path.basename(p): len(data_lib.read_shard(p)) for p in data_lib.shard_files(out_dir)}
+    # Worker w of n owns chunks w, w + n, w + 2n, ...: no two workers ever write the same shard, and each
+    # aims for its share of `num`.
+    if not 0 <= worker < num_workers:
+      raise ValueError(f"worker: {worker} is not in 0..{num_workers - 1}")
+    num = -(-num // num_workers)
+    mine = lambda name: int(name[len("shard-"):-len(".npz")]) % num_workers == worker
+    have = {os.path.basename(p): len(data_lib.read_shard(p)) for p in data_lib.shard_files(out_dir)
+            if mine(os.path.basename(p))}
     total = sum(have.values())
-    index, started, made = 0, time.perf_counter(), 0
+    index, started, made = worker, time.perf_counter(), 0
     with tqdm(total=num, initial=min(total, num), unit="traj", disable=not progress, file=sys.stderr) as bar:
       while total < num:
         path = data_lib.shard_path(out_dir, index)
@@ -126,12 +149,14 @@ class Engine:
           bar.update(min(len(shard), max(0, num - bar.n)))
           rate = made / (time.perf_counter() - started)
           bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
-        index += 1
+        index += num_workers
     elapsed = time.perf_counter() - started
-    summary = {"family": self.family, "valid": total, "generated_now": made, "seconds": elapsed,
+    summary = {"family": self.family, "worker": worker, "valid": total, "generated_now": made, "seconds": elapsed,
                "valid_per_second": made / elapsed if elapsed > 0 else None,
-               "rejects": {r: self.rejects[r] for r in REJECT_REASONS}, "device": str(jax.devices()[0])}
-    data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})
+               "rejects": {r: self.rejects[r] for r in REJECT_REASONS}, "device": str(jax.devices()[0]),
+               "devices": int(self._keys_sharding.mesh.devices.size)}
+    if num_workers == 1:
+      data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})
     return summary
 
 
@@ -142,13 +167,28 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--out", required=True, help="dataset folder (shards are added; a stopped run resumes)")
   parser.add_argument("--batch", type=int, default=EngineConfig.batch, help="scenes per device call")
   parser.add_argument("--seed", type=int, default=0)
+  parser.add_argument("--worker", type=int, default=None, help="this worker's index (default: the JAX process index)")
+  parser.add_argument("--num-workers", type=int, default=None, help="workers sharing --out (default: JAX processes)")
+  parser.add_argument("--distributed", action="store_true", help="jax.distributed.initialize() first (multi-host)")
+  parser.add_argument("--index-only", action="store_true", help="only write the merged index.json of --out")
   args = parser.parse_args(argv)
+  if args.index_only:
+    print(json.dumps(data_lib.write_index(args.out, {"family": args.config, "seed": args.seed}), indent=1))
+    return 0
+  if args.distributed:
+    jax.distributed.initialize()
+  worker = jax.process_index() if args.worker is None else args.worker
+  num_workers = jax.process_count() if args.num_workers is None else args.num_workers
   try:
     engine = Engine(args.config, EngineConfig(batch=args.batch), seed=args.seed)
   except ValueError as err:
     parser.error(str(err))
-  print(f"family {args.config}, device {jax.devices()[0]}, batch {args.batch}, seed {args.seed}", file=sys.stderr)
-  summary = engine.run(args.num, args.out)
+  print(f"family {args.config}, {jax.local_device_count()} x {jax.devices()[0].device_kind}, batch {args.batch}, "
+        f"seed {args.seed}, worker {worker}/{num_workers}", file=sys.stderr)
+  try:
+    summary = engine.run(args.num, args.out, worker=worker, num_workers=num_workers)
+  except ValueError as err:
+    parser.error(str(err))
   print(json.dumps(summary, indent=1))
   return 0
 

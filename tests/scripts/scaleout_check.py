@@ -1,7 +1,8 @@
 """Run under XLA_FLAGS=--xla_force_host_platform_device_count=4 by tests/test_scaleout.py.
 
 Checks, printing one JSON line: a train step on 4 devices equals 1 device at the same global batch (and
-the batch is split 4 ways); a checkpoint saved under 4 devices restores under 1, and back.
+the batch is split 4 ways); a checkpoint saved under 4 devices restores under 1, and back; the data engine
+on 4 devices keeps the same valid samples as on 1 (a small classical config keeps it quick).
 """
 
 import json
@@ -17,7 +18,9 @@ from jax.sharding import NamedSharding, PartitionSpec as P
 _TESTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path[:0] = [_TESTS, os.path.join(_TESTS, "..")]
 import conftest  # noqa: E402  (the synthetic dataset)
+from envgen import generate  # noqa: E402
 from experiments import configs  # noqa: E402
+from ptdm_jax import classical  # noqa: E402
 from ptdm_jax import train  # noqa: E402
 
 root = sys.argv[1]
@@ -71,4 +74,11 @@ for name, state, target in (("4to1", state4, mesh1), ("1to4", state1, mesh4)):
              for a, b in zip(jax.tree.leaves(restored), jax.tree.leaves(state)))
   devices = {len(x.sharding.device_set) for x in jax.tree.leaves(restored)}
   out[f"checkpoint_{name}"] = {"equal": same, "devices": sorted(devices)}
+
+engine_config = generate.EngineConfig(batch=4, classical=classical.ClassicalConfig(num_base_paths=1))
+shards = {n: generate.Engine("cuboids", engine_config, seed=3, num_devices=n).chunk(0) for n in (4, 1)}
+out["engine_ids"] = {str(n): sorted(str(i) for i in shard.problem_id) for n, shard in shards.items()}
+if len(shards[4]) == len(shards[1]) and len(shards[1]):
+  out["engine_path_mean_abs_diff"] = float(np.mean(np.abs(shards[4].path - shards[1].path)))
+  out["engine_duration_max_rel_diff"] = float(np.max(np.abs(shards[4].duration / shards[1].duration - 1)))
 print(json.dumps(out))
