@@ -151,7 +151,8 @@ def main(argv=None) -> int:
                       "a GPU, 4 on a CPU)")
   parser.add_argument("--samples", type=int, default=5, help="network samples per query (learned methods)")
   parser.add_argument("--sample-counts", default="2,3,4,5,6", help="sample counts of the D.S./T.P. sweep")
-  parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep")
+  parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep "
+                      "(default: 20 on a GPU, 0 = no sweep on a CPU, where each count is another compile)")
   parser.add_argument("--batch", type=int, default=1, help="> 1: also measure plans/s at this batch size")
   parser.add_argument("--checkpoints", default=None, help="folder of model folders (default: assets/checkpoints)")
   parser.add_argument("--out", default="results")
@@ -164,10 +165,11 @@ def main(argv=None) -> int:
   if unknown:
     parser.error(f"--methods: unknown {unknown}; valid: {list(ALL_METHODS)}")
   counts = [int(c) for c in args.sample_counts.split(",") if c]
-  sweep_problems = args.sweep_problems or min(num, 20 if on_gpu else 2)
+  sweep_problems = min(num, 20 if on_gpu else 0) if args.sweep_problems is None else args.sweep_problems
   print(f"device: {benchmarking.device_name()}  problems/family: {num}  seed: {args.seed}", file=sys.stderr)
 
-  result = {"seed": args.seed, "num": num, "samples": args.samples, "batch": args.batch, "families": {}}
+  result = {"device": benchmarking.device_name(), "seed": args.seed, "num": num, "samples": args.samples,
+            "batch": args.batch, "families": {}}
   # Classical first: P.R. divides by its durations.
   order = sorted(methods, key=lambda m: m != "classical")
   for family in args.families.split(","):
@@ -186,11 +188,11 @@ def main(argv=None) -> int:
       if isinstance(planner.method, planner_lib.LearnedMethod):
         row["diversity"] = {str(k): v for k, v in diversity(planner.method, problems, counts).items()}
         by_samples = {}
-        for n in counts:
+        for n in counts if sweep_problems else ():
           swept = make_planner(method, family, argparse.Namespace(**{**vars(args), "samples": n}))
           by_samples[str(n)] = float(np.median([o.plan_time_ms for o in plan_all(swept, problems[:sweep_problems],
                                                                                    f"{method} x{n}")]))
-        row["plan_time_by_samples"] = by_samples
+        row["plan_time_by_samples"] = by_samples or None
       rows[method] = row
       print(f"{family} {method}: S.R. {100 * row['success_rate']:.1f}%  T.P. {row['plan_time_ms_median']:.1f} ms",
             file=sys.stderr)

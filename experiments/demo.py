@@ -1,9 +1,9 @@
-"""Demo on built-in problems: one held-out problem per scene family, planned by the classical planner.
+"""Demo on built-in problems: one held-out problem per scene family, planned by PTDM with the family's
+shipped checkpoint (assets/checkpoints/<family>), or by the classical planner where none is shipped.
 
-  python -m experiments.demo [--out demo_out]
+  python -m experiments.demo [--out demo_out] [--method auto|ptdm|classical]
 
 Writes the problems, the plans (design.md formats) and a top-view picture of each plan to --out.
-The learned planner (PTDM) is not built yet; this runs the classical planner it will be compared with.
 """
 
 from __future__ import annotations
@@ -45,23 +45,32 @@ def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--out", default="demo_out")
   parser.add_argument("--families", default="cuboids,mixed,indoor")
+  parser.add_argument("--method", default="auto", choices=("auto", "ptdm", "classical"))
   args = parser.parse_args(argv)
   os.makedirs(args.out, exist_ok=True)
   print(f"device: {benchmarking.device_name()}", file=sys.stderr)
-  planner = planner_lib.Planner("classical")
   names = args.families.split(",")
+  planners = {}
+  for name in names:
+    shipped = os.path.isdir(planner_lib.shipped_checkpoint("ptdm", name))
+    method = "ptdm" if args.method == "ptdm" or (args.method == "auto" and shipped) else "classical"
+    if args.method == "auto" and not shipped:
+      print(f"{name}: no shipped PTDM checkpoint in assets/checkpoints/{name}; using the classical planner",
+            file=sys.stderr)
+    planners[name] = planner_lib.Planner(method, family=name) if method == "ptdm" else planner_lib.Planner(method)
   problems = [heldout.heldout_problems(name, 1)[0] for name in names]
   scene_io.write_problems(os.path.join(args.out, "problems.jsonl"), problems)
   fig, axes = plt.subplots(1, len(problems), figsize=(5 * len(problems), 5), squeeze=False)
   with open(os.path.join(args.out, "plans.jsonl"), "w") as f:
-    for ax, problem in zip(axes[0], problems):
+    for ax, problem, name in zip(axes[0], problems, names):
+      planner = planners[name]
       # The first call compiles for this scene capacity; the second is the timed plan reported.
       planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])
       plan = planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])[0]
       f.write(json.dumps(plan.to_json()) + "\n")
       draw(ax, problem, plan)
       status = f"success, {plan.duration_s:.2f} s trajectory" if plan.success else f"failed ({plan.info.get('failure')})"
-      print(f"{problem.id}: {status}, planned in {plan.plan_time_ms:.0f} ms", file=sys.stderr)
+      print(f"{problem.id} ({plan.method}): {status}, planned in {plan.plan_time_ms:.0f} ms", file=sys.stderr)
   fig.tight_layout()
   fig.savefig(os.path.join(args.out, "plans.png"), dpi=80)
   print(f"wrote {args.out}/problems.jsonl, plans.jsonl, plans.png", file=sys.stderr)

@@ -47,12 +47,18 @@ def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--config", required=True, help="e.g. cuboids, mixed:smoke, indoor:ddpm")
   parser.add_argument("--workdir", default=None, help="default runs/<config name with : as ->")
+  parser.add_argument("--distributed", action="store_true",
+                      help="multi-host: jax.distributed.initialize() from the cluster's environment (or "
+                           "JAX_COORDINATOR_ADDRESS, JAX_NUM_PROCESSES, JAX_PROCESS_ID) before training")
   args, rest = parser.parse_known_args(argv)
   try:
     config = apply_overrides(configs.get(args.config), rest)
   except ValueError as err:
     parser.error(str(err))
+  import jax
   from ptdm_jax import train  # after flag parsing: a wrong flag fails before JAX starts
+  if args.distributed:
+    jax.distributed.initialize()
   workdir = args.workdir or "runs/" + args.config.replace(":", "-")
   summary = train.train_and_evaluate(config, workdir)
   print(json.dumps(summary, indent=1))

@@ -128,7 +128,8 @@ class LearnedMethod(Method):
     self.sampler, self.num_samples, self.spacings = sampler, num_samples, tuple(spacings)
     self.ddpm_steps, self.config, self.key = ddpm_steps, trajopt_config, jax.random.key(seed)
     self._solve = jax.jit(jax.vmap(self._plan_one, (None, 0, None)))
-    self._sample = jax.jit(jax.vmap(self._sample_one, (None, 0, None)), static_argnums=3)
+    self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None))(
+        model, problems, key, n), static_argnums=3)
 
   def _sample_one(self, model, problem: trajopt.PlanningProblem, key, num_samples: int):
     k_points, k_sample = jax.random.split(key)
