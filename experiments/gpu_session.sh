@@ -7,7 +7,7 @@
 #   engine      expert data engine throughput (envgen.generate, ENGINE_NUM samples)
 #   data        training data per family, time-boxed (DATA_SECONDS each) into /tmp/data_<family>
 #   train       one PTDM model per family on that data, time-boxed (TRAIN_SECONDS each); exported to
-#               assets/checkpoints/<family>, plus a 96-sample tiny dataset per family in assets/data/
+#               assets/checkpoints/<family> and returned as model_<family>.tgz
 #   benchmark   experiments.benchmark (BENCH_ARGS)
 # Logs go to $OUT/session.log; JSON results and trained models come back as tarballs.
 set -u
@@ -15,6 +15,7 @@ python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upg
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
 out=${OUT:-results}
 log="$out/session.log"
+touch /tmp/session_start
 families=${FAMILIES:-cuboids,mixed,indoor}
 python3 -c "import jax, mujoco, mujoco.mjx, trimesh, ml_collections; print(jax.__version__, mujoco.__version__, jax.devices())" 2>&1 | tee -a "$log"
 run() {  # run TIMEOUT CMD...: progress bars become lines, warp import noise dropped
@@ -37,22 +38,14 @@ for step in "$@"; do
              run "$(( ${TRAIN_SECONDS:-90} + 150 ))" python3 -m experiments.train --config="$f" --workdir="/tmp/run_$f" \
                --config.data.dir="/tmp/data_$f" --config.train.max_seconds="${TRAIN_SECONDS:-90}" \
                --config.train.checkpoint_every=1000000
-             mkdir -p results/train; cp "/tmp/run_$f/eval.json" "results/train/eval_$f.json"
+             mkdir -p results/train; cp "/tmp/run_$f/eval.json" "results/train/eval_$f.json"; cp "/tmp/run_$f/eval.json" "$out/train_eval_$f.json"
              cp "/tmp/run_$f/loss.png" "results/train/loss_$f.png" 2>/dev/null
-             run 120 python3 -c "
-from ptdm_jax import checkpoint, data
-import jax, numpy as np, os
-checkpoint.export_model('/tmp/run_$f', 'assets/checkpoints/$f')
-shard = data.load_dataset('/tmp/data_$f')
-rows = np.arange(min(96, len(shard)))
-tiny = data.Shard(jax.tree.map(lambda x: x[rows], shard.scenes), *(getattr(shard, k)[rows] for k in
-                  ('start', 'goal', 'path', 'duration', 'expert', 'problem_id')))
-os.makedirs('assets/data/$f-tiny', exist_ok=True)
-data.write_shard(data.shard_path('assets/data/$f-tiny', 0), tiny)
-print('exported', '$f', len(shard), 'samples')"
-             tar czf "$out/model_$f.tgz" "assets/checkpoints/$f" "assets/data/$f-tiny"; done ;;
+             run 120 python3 -c "from ptdm_jax import checkpoint; checkpoint.export_model('/tmp/run_$f', 'assets/checkpoints/$f')"
+             tar czf "$out/model_$f.tgz" "assets/checkpoints/$f"; done ;;
     benchmark) run "${BENCH_TIMEOUT:-400}" python3 -m experiments.benchmark ${BENCH_ARGS:-} ;;
   esac
+  # New result files come back at once, so a later step that runs out of time loses nothing before it.
+  find results -maxdepth 1 -name '*.json' -newer /tmp/session_start -exec cp {} "$out/" \;
 done
 tar czf "$out/results.tgz" results
 true
