@@ -175,7 +175,9 @@ def loss_fn(params, network, picked: Split, inputs, key, schedule, primitives_st
   rngs = {"dropout": k_drop}
   condition = network.apply(params, *inputs, train=True, method=PTDMNetwork.encode, rngs=rngs)
   batch = condition.shape[0]
-  geo = functools.partial(geometric_loss, safe_stride=w.safe_stride)
+  # Rematerialised: the exact-SDF safe loss over every branch would otherwise keep (batch x branches x
+  # states x spheres x primitives) intermediates for the backward pass (25 GB at batch 64, 32 branches).
+  geo = jax.checkpoint(functools.partial(geometric_loss, safe_stride=w.safe_stride))
   geo = jax.vmap(geo, (0, None, None, None, None, None, None))  # over branches
   geo = jax.vmap(geo, (0, 0, 0, 0, 0, None, None))  # over the batch
 
