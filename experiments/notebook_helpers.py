@@ -1,5 +1,5 @@
 """Helpers of the exploration notebook (`experiments/explore.ipynb`): a synthetic dataset for tiny
-demonstration models, planning with a warm-up call, background compilation, pictures and speed profiles.
+demonstration models, planning with a warm-up call, pictures and speed profiles.
 
 Small glue around the library, so that the notebook's cells stay short. Pictures reuse `ptdm_jax.render`
 and `experiments.visualize` (import `experiments.visualize` before anything that imports MuJoCo, so that
@@ -8,7 +8,6 @@ it can pick MuJoCo's OpenGL backend).
 
 from __future__ import annotations
 
-import concurrent.futures
 import glob
 import os
 
@@ -17,6 +16,7 @@ import jax.numpy as jnp
 import matplotlib
 import matplotlib.patches
 import numpy as np
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from experiments import visualize
 from ptdm_jax import data as data_lib
@@ -31,8 +31,6 @@ REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SYNTHETIC_SAMPLES = 48
 # Index of the collision sphere at the end of the arm (on the last segment): drawn as the gripper's path.
 GRIPPER_SPHERE = robot_lib.NUM_SPHERES - 1
-
-_background = concurrent.futures.ThreadPoolExecutor(max_workers=1)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -104,17 +102,11 @@ def plan(planner: planner_lib.Planner, problem, warm_up: bool = True) -> planner
   return planner.plan(*args)[0]
 
 
-def compile_in_background(planner: planner_lib.Planner, problem) -> concurrent.futures.Future:
-  """Runs one plan of `problem` on a background thread so that its programs compile on another core
-  while the notebook goes on; `.result()` waits for it (and re-raises what it raised)."""
-  return _background.submit(planner.plan, [problem.scene], [problem.start], [problem.goal], [problem.id])
-
-
 def prune_all(paths, spacings, start, goal) -> np.ndarray:
   """(len(spacings) * S, 64, 10) the candidates the learned planner optimises: every raw path (S, 64, 10)
   pruned at each spacing (m), ends pinned to the start and the goal (as `LearnedMethod` does)."""
-  prune = jax.jit(jax.vmap(learned.prune, (0, None)), static_argnums=1)
-  seeds = np.concatenate([np.asarray(prune(jnp.asarray(paths, jnp.float32), float(s))) for s in spacings])
+  prune = jax.jit(jax.vmap(learned.prune, (0, None)))  # one program for every spacing
+  seeds = np.concatenate([np.asarray(prune(jnp.asarray(paths, jnp.float32), jnp.float32(s))) for s in spacings])
   seeds[:, 0], seeds[:, -1] = start, goal
   return seeds
 
@@ -149,9 +141,21 @@ def scene_view(scene: scene_lib.Scene, small: bool = False) -> render.SceneView:
   return render.SceneView(scene, size=(5.6, 4.5) if small else (9.0, 7.2), dpi=70 if small else 100)
 
 
+def scene_picture(scene: scene_lib.Scene, small: bool = False) -> np.ndarray:
+  """(H, W, 3) uint8 picture of a room's obstacles alone (no robot)."""
+  view = scene_view(scene, small)
+  quads, faces, edges = view.scene
+  view.ax.add_collection3d(Poly3DCollection(quads, facecolors=faces, edgecolors=edges, linewidths=0.25, zorder=2,
+                                            clip_on=False))
+  return view.rgb()
+
+
 def gripper_path(states) -> np.ndarray:
   """(T, 3) world positions of the arm's last collision sphere along states (T, 10)."""
-  return render.robot_spheres(np.asarray(states))[:, GRIPPER_SPHERE]
+  states = np.asarray(states)
+  # Padded to a power of two so that trajectories of different lengths share one compiled FK program.
+  padded = np.concatenate([states, np.repeat(states[-1:], (1 << (len(states) - 1).bit_length()) - len(states), 0)])
+  return render.robot_spheres(padded)[:len(states), GRIPPER_SPHERE]
 
 
 def paths_view(problem, groups, title: str, small: bool = False) -> render.SceneView:
@@ -210,9 +214,10 @@ def speed_profiles(states, dt: float) -> dict[str, np.ndarray]:
   """
   states = np.asarray(states, np.float64)
   delta = np.diff(states, axis=0)
-  mid_yaw = states[:-1, 2] + 0.5 * delta[:, 2]
+  yaw = np.unwrap(states[:, 2])
+  mid_yaw = 0.5 * (yaw[1:] + yaw[:-1])
   v = (delta[:, 0] * np.cos(mid_yaw) + delta[:, 1] * np.sin(mid_yaw)) / dt
-  omega = np.diff(np.unwrap(states[:, 2])) / dt
+  omega = np.diff(yaw) / dt
   qdot = delta[:, 3:] / dt
   return {"t": (np.arange(len(delta)) + 0.5) * dt, "v": v, "omega": omega, "qdot": qdot,
           "accel": np.diff(v) / dt, "yaw_accel": np.diff(omega) / dt, "qddot": np.diff(qdot, axis=0) / dt}
