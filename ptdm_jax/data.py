@@ -50,8 +50,12 @@ def write_shard(path: str, shard: Shard) -> None:
             for f in dataclasses.fields(shard.scenes)}
   arrays.update(start=shard.start, goal=shard.goal, path=shard.path, duration=shard.duration,
                 expert=np.asarray(shard.expert, dtype=str), problem_id=np.asarray(shard.problem_id, dtype=str))
-  directory = os.path.dirname(os.path.abspath(path))
-  fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".npz")
+  atomic_savez(path, arrays)
+
+
+def atomic_savez(path: str, arrays: dict) -> None:
+  """`np.savez` to a temporary file in the same folder, then rename: readers never see a partial file."""
+  fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=".tmp-", suffix=".npz")
   try:
     with os.fdopen(fd, "wb") as f:
       np.savez(f, **arrays)

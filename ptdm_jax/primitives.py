@@ -12,8 +12,6 @@ training paths' base channels `[x, y, cos, sin]`, each carrying its members' mea
 from __future__ import annotations
 
 import functools
-import os
-import tempfile
 import zipfile
 
 import jax
@@ -21,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from ptdm_jax import data as data_lib
 from ptdm_jax import robot as robot_lib
 
 NUM_WAYPOINTS = 64
@@ -214,15 +213,7 @@ def save_library(path: str, library: PrimitiveLibrary, normaliser: Normaliser) -
   """Writes the library and normaliser to one `.npz` atomically (temporary file, then rename)."""
   arrays = dict(primitives=np.asarray(library.paths), mean=np.asarray(normaliser.mean),
                 std=np.asarray(normaliser.std), format=np.asarray(FORMAT))
-  fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=".tmp-", suffix=".npz")
-  try:
-    with os.fdopen(fd, "wb") as f:
-      np.savez(f, **arrays)
-    os.replace(tmp, path)
-  except BaseException:
-    if os.path.exists(tmp):
-      os.remove(tmp)
-    raise
+  data_lib.atomic_savez(path, arrays)
 
 
 def load_library(path: str) -> tuple[PrimitiveLibrary, Normaliser]:
