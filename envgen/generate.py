@@ -25,6 +25,7 @@ from tqdm import tqdm
 
 from envgen import families
 from envgen import problems as problems_lib
+from ptdm_jax import benchmarking
 from ptdm_jax import classical
 from ptdm_jax import data as data_lib
 from ptdm_jax import planner as planner_lib
@@ -111,8 +112,11 @@ class Engine:
         expert=np.array(["classical"] * len(keep)),
         problem_id=np.array([f"{self.family}-{self.seed}-{index}-{i}" for i in keep]))
 
-  def run(self, num: int, out_dir: str, progress: bool = True, worker: int = 0, num_workers: int = 1) -> dict:
+  def run(self, num: int, out_dir: str, progress: bool = True, worker: int = 0, num_workers: int = 1,
+          max_seconds: float | None = None) -> dict:
     """Writes shards into `out_dir` until at least `num` valid samples exist; resumes from existing shards.
+
+    With `max_seconds`, stops after the first chunk that ends past that budget (a time-boxed run).
 
     With `num_workers` > 1 (several hosts, or several processes), worker `worker` writes its own share of
     the chunks into the same folder; run `--index-only` once all are done to write the merged index.
@@ -138,6 +142,8 @@ class Engine:
             if mine(os.path.basename(p))}
     total = sum(have.values())
     index, started, made = worker, time.perf_counter(), 0
+    # The first chunk includes compilation; the steady rate is measured over the chunks after it.
+    first_chunk_seconds, made_after_first = None, 0
     with tqdm(total=num, initial=min(total, num), unit="traj", disable=not progress, file=sys.stderr) as bar:
       while total < num:
         path = data_lib.shard_path(out_dir, index)
@@ -146,14 +152,25 @@ class Engine:
           data_lib.write_shard(path, shard)
           total += len(shard)
           made += len(shard)
+          if first_chunk_seconds is None:
+            first_chunk_seconds = time.perf_counter() - started
+          else:
+            made_after_first += len(shard)
           bar.update(min(len(shard), max(0, num - bar.n)))
           rate = made / (time.perf_counter() - started)
           bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
+          if max_seconds is not None and time.perf_counter() - started > max_seconds:
+            print(f"stopping: max_seconds = {max_seconds} reached with {total} valid samples", file=sys.stderr)
+            break
         index += num_workers
     elapsed = time.perf_counter() - started
+    steady = elapsed - (first_chunk_seconds or 0.0)
     summary = {"family": self.family, "worker": worker, "valid": total, "generated_now": made, "seconds": elapsed,
                "valid_per_second": made / elapsed if elapsed > 0 else None,
-               "rejects": {r: self.rejects[r] for r in REJECT_REASONS}, "device": str(jax.devices()[0]),
+               "first_chunk_seconds": first_chunk_seconds,
+               "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
+               "batch": self.config.batch,
+               "rejects": {r: self.rejects[r] for r in REJECT_REASONS}, "device": benchmarking.device_name(),
                "devices": int(self._keys_sharding.mesh.devices.size)}
     if num_workers == 1:
       data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})
@@ -171,6 +188,9 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--num-workers", type=int, default=None, help="workers sharing --out (default: JAX processes)")
   parser.add_argument("--distributed", action="store_true", help="jax.distributed.initialize() first (multi-host)")
   parser.add_argument("--index-only", action="store_true", help="only write the merged index.json of --out")
+  parser.add_argument("--max-seconds", type=float, default=None,
+                      help="stop after the chunk that ends past this many seconds (time-boxed run)")
+  parser.add_argument("--summary", default=None, help="also write the run's summary JSON to this file")
   args = parser.parse_args(argv)
   if args.index_only:
     print(json.dumps(data_lib.write_index(args.out, {"family": args.config, "seed": args.seed}), indent=1))
@@ -186,10 +206,14 @@ def main(argv: list[str] | None = None) -> int:
   print(f"family {args.config}, {jax.local_device_count()} x {jax.devices()[0].device_kind}, batch {args.batch}, "
         f"seed {args.seed}, worker {worker}/{num_workers}", file=sys.stderr)
   try:
-    summary = engine.run(args.num, args.out, worker=worker, num_workers=num_workers)
+    summary = engine.run(args.num, args.out, worker=worker, num_workers=num_workers, max_seconds=args.max_seconds)
   except ValueError as err:
     parser.error(str(err))
   print(json.dumps(summary, indent=1))
+  if args.summary:
+    os.makedirs(os.path.dirname(args.summary) or ".", exist_ok=True)
+    with open(args.summary, "w") as f:
+      json.dump(summary, f, indent=1)
   return 0
 
 
