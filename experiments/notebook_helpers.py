@@ -1,5 +1,4 @@
-"""Helpers of the exploration notebook (`experiments/explore.ipynb`): a synthetic dataset for tiny
-demonstration models, planning with a warm-up call, pictures and speed profiles.
+"""Helpers of the exploration notebook (`experiments/explore.ipynb`): planning with a warm-up call, pictures and speed profiles.
 
 Small glue around the library, so that the notebook's cells stay short. Pictures reuse `ptdm_jax.render`
 and `experiments.visualize` (import `experiments.visualize` before anything that imports MuJoCo, so that
@@ -8,7 +7,6 @@ it can pick MuJoCo's OpenGL backend).
 
 from __future__ import annotations
 
-import glob
 import os
 
 import jax
@@ -28,7 +26,6 @@ from ptdm_jax import scene as scene_lib
 
 # The repository's root folder (assets/ lives there).
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SYNTHETIC_SAMPLES = 48
 # Index of the collision sphere at the end of the arm (on the last segment): drawn as the gripper's path.
 GRIPPER_SPHERE = robot_lib.NUM_SPHERES - 1
 
@@ -37,39 +34,9 @@ GRIPPER_SPHERE = robot_lib.NUM_SPHERES - 1
 # Data
 
 
-def synthetic_dataset(directory: str, num_samples: int = SYNTHETIC_SAMPLES, seed: int = 0) -> str:
-  """Writes one dataset shard of one-box rooms: straight base paths bent sideways, joints interpolated.
-
-  Deterministic in `seed`. The bend is set by the goal heading relative to the start->goal direction, so
-  a network can learn it from its inputs. Not expert data: only for the tiny demonstration models.
-  Returns `directory`.
-  """
-  rng = np.random.default_rng(seed)
-  s = np.linspace(0.0, 1.0, 64)[:, None]
-  scenes, starts, goals, paths = [], [], [], []
-  for _ in range(num_samples):
-    box = ((rng.uniform(-3, 3), rng.uniform(-3, 3), 0.4), (0.6, 0.6, 0.8), 0.0)
-    scenes.append(scene_lib.make_scene(boxes=scene_lib.room_walls() + [box], capacity=(6, 1, 1)))
-    start = np.concatenate([rng.uniform(-3.5, 3.5, 2), rng.uniform(-np.pi, np.pi, 1),
-                            robot_lib.DDMOMA.tucked_joints])
-    goal = np.concatenate([rng.uniform(-3.5, 3.5, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-0.5, 0.5, 7)])
-    path = start * (1 - s) + goal * s
-    alpha = np.arctan2(goal[1] - start[1], goal[0] - start[0])
-    bend = 0.3 * np.hypot(*(goal[:2] - start[:2])) * np.cos(goal[2] - alpha) * np.sin(np.pi * s[:, 0])
-    path[:, :2] += bend[:, None] * np.array([-np.sin(alpha), np.cos(alpha)])
-    starts.append(start), goals.append(goal), paths.append(path)
-  shard = data_lib.Shard(jax.tree.map(np.asarray, scene_lib.stack_scenes(scenes)),
-                         np.array(starts, np.float32), np.array(goals, np.float32), np.array(paths, np.float32),
-                         np.ones(num_samples, np.float32), np.array(["synthetic"] * num_samples),
-                         np.array([str(i) for i in range(num_samples)]))
-  os.makedirs(directory, exist_ok=True)
-  data_lib.write_shard(data_lib.shard_path(directory, 0), shard)
-  return directory
-
-
 def has_shards(directory: str) -> bool:
-  """Whether a folder holds dataset shards (shard-*.npz)."""
-  return bool(glob.glob(os.path.join(directory, "shard-*.npz")))
+  """Whether a folder holds dataset shards."""
+  return bool(data_lib.shard_files(directory))
 
 
 def task_length(problem) -> float:

@@ -15,16 +15,15 @@ import optax
 import orbax.checkpoint as ocp
 from jax.sharding import NamedSharding, PartitionSpec as P
 
-_TESTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-sys.path[:0] = [_TESTS, os.path.join(_TESTS, "..")]
-import conftest  # noqa: E402  (the synthetic dataset)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))  # the repository
 from envgen import generate  # noqa: E402
+from envgen import synthetic  # noqa: E402
 from experiments import configs  # noqa: E402
 from ptdm_jax import classical  # noqa: E402
 from ptdm_jax import train  # noqa: E402
 
 root = sys.argv[1]
-conftest.synthetic_dataset(os.path.join(root, "data"))
+synthetic.synthetic_dataset(os.path.join(root, "data"))
 config = configs.get("cuboids:smoke")
 config.data.dir = os.path.join(root, "data")
 split, _, library, normaliser = train.load_data(config, root)
