@@ -32,10 +32,8 @@ class TrajOptConfig:
   check_samples_per_piece: int = 16  # denser samples for the acceptance test
   max_iterations: int = 300  # one cost evaluation per candidate each (line-search trials included)
   check_every: int = 20  # iterations between acceptance tests and multiplier updates
-  # A feasible candidate is accepted once its cost improves by less than this fraction per check,
+  # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
-  # or once the shortest feasible duration improves by less than this fraction per check (0: never).
-  stall_fraction: float = 0.0
   lbfgs_memory: int = 10
   armijo: float = 1e-4  # sufficient-decrease fraction of the line search
   # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
@@ -378,11 +376,8 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
                                                     config.num_pieces * config.samples_per_piece))(x, candidates)
     return final - problem.goal[:2]
 
-  def shortest_feasible(assessment):
-    return jnp.min(jnp.where(assessment.feasible, assessment.duration, jnp.inf))
-
   def body(carry):
-    search, multiplier, penalty, iteration, previous, previous_cost, _ = carry
+    search, multiplier, penalty, iteration, _, previous_cost, _ = carry
     search = jax.lax.fori_loop(0, config.check_every, lambda _, s: iterate(s, multiplier, penalty), search)
     converged = (previous_cost - search.value) <= config.converged_fraction * jnp.abs(search.value)
     residual = residuals(search.x)
@@ -391,9 +386,6 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     penalty = jnp.where(far, jnp.minimum(penalty * config.penalty_growth, config.penalty_max), penalty)
     search = restart(search, multiplier, penalty)
     assessment = assess_all(unravel_all(search.x), candidates, problem, config)
-    if config.stall_fraction > 0:
-      shortest, before = shortest_feasible(assessment), shortest_feasible(previous)
-      converged = converged | (jnp.isfinite(shortest) & (before - shortest <= config.stall_fraction * shortest))
     return search, multiplier, penalty, iteration + config.check_every, assessment, search.value, converged
 
   def cond(carry):
