@@ -19,9 +19,7 @@ Run `python -m ptdm_jax.mjcf` to regenerate `assets/ddmoma.xml`.
 
 from __future__ import annotations
 
-import math
 import pathlib
-from typing import Sequence
 
 import numpy as np
 
@@ -65,23 +63,23 @@ def _vec(values) -> str:
   return " ".join(_num(v) for v in np.asarray(values, dtype=np.float64).reshape(-1))
 
 
-def yaw_quat(yaw: float) -> np.ndarray:
-  """(w, x, y, z) quaternion of a rotation by `yaw` about +z."""
-  return np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
+def yaw_quat(yaw, xp=np):
+  """(w, x, y, z) quaternion of a rotation by `yaw` about +z; `xp` is numpy (MJCF text) or jax.numpy (MJX)."""
+  zero = xp.zeros_like(yaw)
+  return xp.stack([xp.cos(0.5 * yaw), zero, zero, xp.sin(0.5 * yaw)])
 
 
-def axis_quat(axis: Sequence[float]) -> np.ndarray:
-  """(w, x, y, z) quaternion turning +z onto the unit `axis` (shortest arc).
+def axis_quat(axis, xp=np):
+  """(w, x, y, z) quaternion turning +z onto `axis` (shortest arc); `xp` as in `yaw_quat`.
 
   A cylinder is symmetric under flipping its axis, so an axis with negative z is flipped first and the
   formula never meets its singularity at -z.
   """
-  a = np.asarray(axis, dtype=np.float64)
-  a = a / np.linalg.norm(a)
-  if a[2] < 0.0:
-    a = -a
-  q = np.array([1.0 + a[2], -a[1], a[0], 0.0])
-  return q / np.linalg.norm(q)
+  a = xp.asarray(axis)
+  a = a / xp.linalg.norm(a)
+  a = xp.where(a[2] < 0.0, -a, a)
+  q = xp.stack([1.0 + a[2], -a[1], a[0], xp.zeros_like(a[0])])
+  return q / xp.linalg.norm(q)
 
 
 def chassis_keepout(robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> tuple[float, float]:
@@ -150,7 +148,7 @@ def _upright_cylinder_geom(name: str, radius: float, bottom: float, top: float, 
   lines = [geom_xml(name=name, type="cylinder", size=size, pos=centre, **pose_only)]
   for j, yaw in enumerate(square_prism_yaws(squares)):
     lines.append(geom_xml(name=square_name(name, j), type="box", size=(radius, radius, size[1]), pos=centre,
-                          quat=yaw_quat(yaw), **bits))
+                          quat=yaw_quat(float(yaw)), **bits))
   return lines
 
 
@@ -192,7 +190,7 @@ def robot_worldbody(robot: robot_lib.RobotSpec = robot_lib.DDMOMA, squares: int 
   depth = 1
   for i, length in enumerate(robot.segment_lengths):
     pos = mount if i == 0 else (0.0, 0.0, robot.segment_lengths[i - 1])
-    quat = yaw_quat(robot.mount_yaw) if i == 0 else None
+    quat = yaw_quat(float(robot.mount_yaw)) if i == 0 else None
     add(depth, f'<body {_attrs(name=f"link{i}", pos=pos, quat=quat)}>')
     depth += 1
     if i > 0:
@@ -277,14 +275,14 @@ def obstacle_geoms(scene: scene_lib.Scene, indent: int = 4) -> str:
   lines = []
   for i in np.nonzero(s["box_mask"])[0]:
     lines.append(pad + geom_xml(name=f"box_{i}", type="box", pos=s["box_center"][i], size=0.5 * s["box_size"][i],
-                             quat=yaw_quat(s["box_yaw"][i]), **bits))
+                             quat=yaw_quat(float(s["box_yaw"][i])), **bits))
   for i in np.nonzero(s["sphere_mask"])[0]:
     lines.append(pad + geom_xml(name=f"sphere_{i}", type="sphere", pos=s["sphere_center"][i],
                              size=s["sphere_radius"][i], **bits))
   for i in np.nonzero(s["cylinder_mask"])[0]:
     lines.append(pad + geom_xml(name=f"cylinder_{i}", type="cylinder", pos=s["cylinder_center"][i],
                              size=(s["cylinder_radius"][i], 0.5 * s["cylinder_height"][i]),
-                             quat=axis_quat(s["cylinder_axis"][i]), **bits))
+                             quat=axis_quat(np.asarray(s["cylinder_axis"][i], np.float64)), **bits))
   return "\n".join(lines)
 
 

@@ -178,20 +178,6 @@ def prism_info(topology: PrismTopology, pos: jax.Array, mat: jax.Array, radius: 
 # -- small geometry -----------------------------------------------------------------------------------
 
 
-def yaw_quat(yaw: jax.Array) -> jax.Array:
-  """(w, x, y, z) of a rotation by `yaw` about +z."""
-  zero = jnp.zeros_like(yaw)
-  return jnp.stack([jnp.cos(0.5 * yaw), zero, zero, jnp.sin(0.5 * yaw)])
-
-
-def axis_quat(axis: jax.Array) -> jax.Array:
-  """(w, x, y, z) turning +z onto the unit `axis` by the shortest arc; the axis is flipped to z >= 0 first
-  (a cylinder does not notice), so the arc never meets its singularity at -z."""
-  a = jnp.where(axis[2] < 0.0, -axis, axis)
-  q = jnp.stack([1.0 + a[2], -a[1], a[0], jnp.zeros_like(a[0])])
-  return q / jnp.linalg.norm(q)
-
-
 def quat_mul(p: jax.Array, q: jax.Array) -> jax.Array:
   """Hamilton product of (w, x, y, z) quaternions."""
   w1, x1, y1, z1 = p
@@ -417,7 +403,8 @@ class Referee:
     squares = lay.cylinder_squares.shape[1]
     # Cylinders: frame turning +z onto the axis, then each square turned about it by its yaw.
     axis = scene.cylinder_axis.astype(dtype)
-    cyl_quat = jax.vmap(axis_quat)(axis)
+    yaw_quat = functools.partial(mjcf.yaw_quat, xp=jnp)
+    cyl_quat = jax.vmap(functools.partial(mjcf.axis_quat, xp=jnp))(axis)
     square_quat = jax.vmap(lambda q: jax.vmap(lambda yaw: quat_mul(q, yaw_quat(yaw)))(
         jnp.asarray(self.square_yaws, dtype)))(cyl_quat)  # (NC, S, 4)
     radius = jnp.where(scene.cylinder_mask, scene.cylinder_radius, _PARK_SIZE).astype(dtype)
