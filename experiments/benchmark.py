@@ -97,49 +97,45 @@ def print_table(result: dict) -> None:
 
 
 def plot(result: dict, prefix: str) -> list[str]:
+  """The paper's figures: D.S. and T.P. against the sample count; S.R. and P.R. per encoder."""
   import matplotlib
   matplotlib.use("Agg")
   import matplotlib.pyplot as plt
-  paths = []
+
+  def save(fig, axes, name):
+    for ax in axes:
+      if ax.lines or ax.patches:
+        ax.legend(fontsize=6)
+    fig.suptitle(result["device"], fontsize=8)
+    fig.tight_layout()
+    fig.savefig(prefix + name, dpi=110)
+    plt.close(fig)
+    return prefix + name
+
   fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
   for family, rows in result["families"].items():
     for method, r in rows.items():
-      if r.get("diversity"):
-        n = sorted(int(k) for k in r["diversity"])
-        axes[0].plot(n, [r["diversity"][str(k)] for k in n], marker="o", label=f"{family} {method}")
-      if r.get("plan_time_by_samples"):
-        n = sorted(int(k) for k in r["plan_time_by_samples"])
-        axes[1].plot(n, [r["plan_time_by_samples"][str(k)] for k in n], marker="o", label=f"{family} {method}")
+      for ax, key in zip(axes, ("diversity", "plan_time_by_samples")):
+        if r.get(key):
+          n = sorted(int(k) for k in r[key])
+          ax.plot(n, [r[key][str(k)] for k in n], marker="o", label=f"{family} {method}")
   axes[0].set(xlabel="samples", ylabel="D.S.", title="diversity")
   axes[1].set(xlabel="samples", ylabel="median T.P. (ms)", title="planning time")
-  for ax in axes:
-    if ax.lines:
-      ax.legend(fontsize=6)
-  fig.suptitle(result["device"], fontsize=8)
-  fig.tight_layout()
-  paths.append(prefix + "_samples.png")
-  fig.savefig(paths[-1], dpi=110)
-  plt.close(fig)
+  paths = [save(fig, axes, "_samples.png")]
 
   encoders = ("ptdm", "ptdm-pspace", "ptdm-attention")
   fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
   families = list(result["families"])
   width = 0.8 / len(encoders)
   for i, enc in enumerate(encoders):
-    sr = [result["families"][f].get(enc, {}).get("success_rate", np.nan) for f in families]
-    pr = [result["families"][f].get(enc, {}).get("planning_ratio", np.nan) or np.nan for f in families]
+    rows = [result["families"][f].get(enc, {}) for f in families]
     x = np.arange(len(families)) + i * width
-    axes[0].bar(x, 100 * np.asarray(sr, float), width, label=enc)
-    axes[1].bar(x, np.asarray(pr, float), width, label=enc)
+    axes[0].bar(x, [100 * r.get("success_rate", np.nan) for r in rows], width, label=enc)
+    axes[1].bar(x, [r.get("planning_ratio") or np.nan for r in rows], width, label=enc)
   for ax, name in zip(axes, ("S.R. (%)", "P.R.")):
     ax.set_xticks(np.arange(len(families)) + 0.4 - width / 2, families)
     ax.set_title(name)
-    ax.legend(fontsize=7)
-  fig.suptitle(result["device"], fontsize=8)
-  fig.tight_layout()
-  paths.append(prefix + "_encoders.png")
-  fig.savefig(paths[-1], dpi=110)
-  plt.close(fig)
+  paths.append(save(fig, axes, "_encoders.png"))
   return paths
 
 
