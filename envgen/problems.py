@@ -8,13 +8,11 @@ reproducible from the key; `ok` is False when no pair of candidates qualifies.
 
 from __future__ import annotations
 
-from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envgen import placement
 from ptdm_jax import geodesic
 from ptdm_jax.clearance import Clearances, state_clearances  # noqa: F401 (re-exported)
 from ptdm_jax import geometry

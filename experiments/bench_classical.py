@@ -16,7 +16,7 @@ import sys
 import numpy as np
 from tqdm import tqdm
 
-from envgen import heldout
+from envgen import families, heldout
 from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 
@@ -54,7 +54,7 @@ def run_family(planner, problems, batch: int) -> dict:
 def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--num", type=int, default=200)
-  parser.add_argument("--families", default="cuboids,mixed,indoor")
+  parser.add_argument("--families", default=",".join(families.FAMILIES))
   parser.add_argument("--batch", type=int, default=1)
   parser.add_argument("--seed", type=int, default=heldout.HELDOUT_SEED)
   args = parser.parse_args(argv)

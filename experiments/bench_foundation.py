@@ -11,7 +11,6 @@ import argparse
 import sys
 
 import jax
-import jax.numpy as jnp
 
 from envgen import families
 from ptdm_jax import benchmarking, robot, sdf, validate

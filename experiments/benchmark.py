@@ -23,12 +23,12 @@ import numpy as np
 from tqdm import tqdm
 
 from envgen import heldout
+from envgen.families import FAMILIES
 from ptdm_jax import benchmarking, metrics
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
 
 ALL_METHODS = ("ptdm", "ptdm-pspace", "ptdm-attention", "atdm", "ddpm", "classical", "ompl")
-FAMILIES = ("cuboids", "mixed", "indoor")
 
 
 def make_planner(method: str, family: str, args) -> planner_lib.Planner:

@@ -13,14 +13,13 @@ import json
 import os
 import sys
 
-import jax
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from envgen import heldout, scene_io  # noqa: E402
+from envgen import families, heldout, scene_io  # noqa: E402
 from ptdm_jax import benchmarking, robot, sdf  # noqa: E402
 from ptdm_jax import planner as planner_lib  # noqa: E402
 
@@ -44,7 +43,7 @@ def draw(ax, problem, plan):
 def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--out", default="demo_out")
-  parser.add_argument("--families", default="cuboids,mixed,indoor")
+  parser.add_argument("--families", default=",".join(families.FAMILIES))
   parser.add_argument("--method", default="auto", choices=("auto", "ptdm", "classical"))
   args = parser.parse_args(argv)
   os.makedirs(args.out, exist_ok=True)

@@ -8,7 +8,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from experiments import configs
 from ptdm_jax import checkpoint, data as data_lib, features, learned, losses, primitives
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from envgen import families, placement, problems
+from envgen import families, problems
 from ptdm_jax import geodesic, robot
 from ptdm_jax import scene as scene_lib
 

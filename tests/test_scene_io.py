@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from envgen import families, meshes, placement, problems, scene_io
+from envgen import families, meshes, problems, scene_io
 from ptdm_jax import geometry, sdf
 from ptdm_jax import scene as scene_lib
 

@@ -12,9 +12,8 @@ import importlib
 
 import ml_collections
 
+from envgen.families import FAMILIES  # each has a module here
 from experiments.configs import base
-
-FAMILIES = ("cuboids", "mixed", "indoor")
 
 
 def _encoder(name):
