@@ -5,6 +5,8 @@
 #   foundation  throughput of scenes + grids, FK, referee (experiments.bench_foundation)
 #   network     PTDM inference latency/throughput and training samples/s (experiments.bench_network)
 #   classical   classical planner on held-out problems (experiments.bench_classical)
+#   engine      expert data engine throughput alone on the GPU, ENGINE_SECONDS per family in ENGINE_FAMILIES;
+#               summaries in results/engine_<family>_alone_gpu.json
 #   data        expert data per family, all families at once on the one GPU, each time-boxed to DATA_SECONDS,
 #               into /tmp/data_<family>; engine summaries in results/engine_<family>_gpu.json
 #   train       the TRAIN_CONFIGS models at once (default: one PTDM per family), each time-boxed to
@@ -49,6 +51,10 @@ for step in "$@"; do
     network) run "${NETWORK_TIMEOUT:-240}" python3 -m experiments.bench_network ;;
     classical) run "${CLASSICAL_TIMEOUT:-400}" python3 -m experiments.bench_classical --num "${CLASSICAL_NUM:-200}" \
                  --batch "${CLASSICAL_BATCH:-64}" --families "$families" ;;
+    engine) for f in ${ENGINE_FAMILIES:-cuboids}; do
+              run "$(( ${ENGINE_SECONDS:-60} + 150 ))" python3 -m envgen.generate --config="$f" --num 10000000 \
+                --out "/tmp/engine_$f" --batch "${ENGINE_BATCH:-256}" --max-seconds "${ENGINE_SECONDS:-60}" \
+                --summary "results/engine_${f}_alone_gpu.json"; done ;;
     data) names=()
           for f in ${families//,/ }; do
             spawn "data_$f" "$(( ${DATA_SECONDS:-60} + 150 ))" python3 -m envgen.generate --config="$f" --num 10000000 \
