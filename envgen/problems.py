@@ -8,7 +8,6 @@ reproducible from the key; `ok` is False when no pair of candidates qualifies.
 
 from __future__ import annotations
 
-
 import jax
 import jax.numpy as jnp
 import numpy as np

@@ -44,7 +44,8 @@ def main(argv=None) -> int:
   print(f"device: {benchmarking.device_name()}", file=sys.stderr)
   scenes, starts, goals = _problems(config.family, args.batch)
   network = train.make_network(config).clone(dropout=0.0)
-  state = train.init_state(network, train.make_optimizer(config), config, train.make_mesh())
+  optimizer, mesh = train.make_optimizer(config), train.make_mesh()
+  state = train.init_state(network, optimizer, config, mesh)
   # A library and normaliser of the right shapes (straight-line primitives): the cost does not depend on them.
   shot = jax.vmap(primitives.shoot)(jnp.linspace(starts, goals, 64, axis=1), starts, goals)
   normaliser = primitives.fit_normaliser(shot)
@@ -68,9 +69,8 @@ def main(argv=None) -> int:
   # Training: a split of the same problems with straight expert paths (shapes are what matter).
   split = train.Split(scenes=scenes, start=starts, goal=goals, target=primitives.standardise(normaliser, shot),
                       label=jnp.zeros(args.batch, jnp.int32))
-  mesh = train.make_mesh()
   batch_fn = train.make_batch_fn(config, mesh)
-  step = train.make_train_step(network, train.make_optimizer(config), train.make_schedule(config), config, mesh)
+  step = train.make_train_step(network, optimizer, train.make_schedule(config), config, mesh)
 
   def train_steps(state, n=5):
     for i in range(n):

@@ -1,4 +1,5 @@
-"""Helpers of the exploration notebook (`experiments/explore.ipynb`): planning with a warm-up call, pictures and speed profiles.
+"""Helpers of the exploration notebook (`experiments/explore.ipynb`): planning with a warm-up call,
+pictures and speed profiles.
 
 Small glue around the library, so that the notebook's cells stay short. Pictures reuse `ptdm_jax.render`
 and `experiments.visualize` (import `experiments.visualize` before anything that imports MuJoCo, so that
@@ -23,6 +24,7 @@ from ptdm_jax import planner as planner_lib
 from ptdm_jax import render
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
+from ptdm_jax import trajectory as traj_lib
 
 # The repository's root folder (assets/ lives there).
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -120,9 +122,7 @@ def scene_picture(scene: scene_lib.Scene, small: bool = False) -> np.ndarray:
 def gripper_path(states) -> np.ndarray:
   """(T, 3) world positions of the arm's last collision sphere along states (T, 10)."""
   states = np.asarray(states)
-  # Padded to a power of two so that trajectories of different lengths share one compiled FK program.
-  padded = np.concatenate([states, np.repeat(states[-1:], (1 << (len(states) - 1).bit_length()) - len(states), 0)])
-  return render.robot_spheres(padded)[:len(states), GRIPPER_SPHERE]
+  return render.robot_spheres(traj_lib.pad_to_power_of_two(states))[:len(states), GRIPPER_SPHERE]
 
 
 def paths_view(problem, groups, title: str, small: bool = False) -> render.SceneView:

@@ -225,8 +225,7 @@ class Planner:
       if np.any(scene_hit):
         return "the referee found a collision with the scene"
       return "the referee found a self-collision" if np.any(self_hit) else None
-    # Pad to a power of two so trajectories of any length share a compiled check.
-    padded = np.concatenate([states, np.repeat(states[-1:], (1 << (len(states) - 1).bit_length()) - len(states), 0)])
+    padded = traj_lib.pad_to_power_of_two(states)
     c = jax.device_get(self._clearances(scene, jnp.asarray(padded, jnp.float32)))
     for name, value in c._asdict().items():
       if np.min(value) < 0.0:

@@ -176,6 +176,12 @@ def states_every(traj: Trajectory, dt: float = 0.01) -> np.ndarray:
   return states[:steps + 1]
 
 
+def pad_to_power_of_two(states: np.ndarray) -> np.ndarray:
+  """States (M, D) with the last one repeated up to the next power of two of M, so that jitted checks of
+  trajectories of any length share one compiled program per bucket."""
+  return np.concatenate([states, np.repeat(states[-1:], (1 << (len(states) - 1).bit_length()) - len(states), 0)])
+
+
 def clamped_control(start: jax.Array, goal_channels: jax.Array, interior: jax.Array) -> jax.Array:
   """(N, 9) control points: three copies of the start channels, the interior, three of the goal channels.
 
