@@ -62,6 +62,9 @@ class TrajOptConfig:
   penalty_init: float = 1e3  # augmented-Lagrangian weight of the final-position equality
   penalty_growth: float = 2.0
   penalty_max: float = 1e6
+  # Gauss-Newton steps that move the variables onto the final-xy equality before each acceptance test
+  # (minimum-norm corrections); without them the equality is the last constraint met.
+  goal_projection_steps: int = 2
   time_factor: float = 1.3  # initial duration = factor x trapezoidal time
   robot: robot_lib.RobotSpec = robot_lib.DDMOMA
 
@@ -371,10 +374,23 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     direction = jax.vmap(_lbfgs_direction)(grad, search.s, search.y, search.rho)
     return search._replace(value=value, grad=grad, direction=direction, step=jnp.ones_like(value))
 
+  def final_residual(x, candidate, intervals=config.num_pieces * config.samples_per_piece):
+    traj = build_trajectory(unravel(x), candidate, problem)
+    return traj_lib.final_xy(traj, intervals) - problem.goal[:2]
+
   def residuals(x):
-    final = jax.vmap(lambda v, c: traj_lib.final_xy(build_trajectory(unravel(v), c, problem),
-                                                    config.num_pieces * config.samples_per_piece))(x, candidates)
-    return final - problem.goal[:2]
+    return jax.vmap(final_residual)(x, candidates)
+
+  def project(x):
+    """Minimum-norm Gauss-Newton steps x <- x - J^T (J J^T)^-1 r on the final-xy residual r(x)."""
+    def one(x, candidate):
+      # On the acceptance test's samples, so the goal error it measures is the one driven to zero.
+      residual = lambda v: final_residual(v, candidate, config.num_pieces * config.check_samples_per_piece)
+      for _ in range(config.goal_projection_steps):
+        r, jac = residual(x), jax.jacrev(residual)(x)
+        x = x - jac.T @ jnp.linalg.solve(jac @ jac.T + 1e-9 * jnp.eye(2), r)
+      return x
+    return jax.vmap(one)(x, candidates)
 
   def body(carry):
     search, multiplier, penalty, iteration, _, previous_cost, _ = carry
@@ -384,6 +400,9 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     far = jnp.linalg.norm(residual, axis=-1) > config.goal_tolerance
     multiplier = multiplier + penalty[:, None] * residual
     penalty = jnp.where(far, jnp.minimum(penalty * config.penalty_growth, config.penalty_max), penalty)
+    projected = project(search.x)
+    # Keep a projection only where it lands finite (a degenerate Jacobian leaves the point as it was).
+    search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
     search = restart(search, multiplier, penalty)
     assessment = assess_all(unravel_all(search.x), candidates, problem, config)
     return search, multiplier, penalty, iteration + config.check_every, assessment, search.value, converged
