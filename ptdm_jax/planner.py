@@ -101,6 +101,11 @@ LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-pspace": ("ptdm", "psp
 CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
 
 
+# Network samples start near an optimum: accepting a feasible candidate once its cost falls < 5 % per check
+# stops after ~80 iterations instead of 300, for plans ~7 % longer than running on (results/termination_cpu.md).
+LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05)
+
+
 def shipped_checkpoint(method: str, family: str) -> str:
   """The checkpoint folder shipped in assets/ for a learned method and a scene family."""
   _, encoder, mode = LEARNED_METHODS[method]
@@ -117,7 +122,7 @@ class LearnedMethod(Method):
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
                num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int = 50,
-               trajopt_config: trajopt.TrajOptConfig = trajopt.TrajOptConfig(), seed: int = 0):
+               trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0):
     sampler, encoder, mode = LEARNED_METHODS[name]
     checkpoint = checkpoint or shipped_checkpoint(name, family)
     self.name = name
