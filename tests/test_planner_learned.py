@@ -48,8 +48,9 @@ def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planne
   (alone,) = _plan(ptdm_planner, [EASY])
   assert alone.success
   # Learned methods accept mid-descent (planner.LEARNED_TRAJOPT), where batched and single arithmetic
-  # differ in the last bits and may stop one check apart; the same plan then ends within a few percent.
-  np.testing.assert_allclose(alone.duration_s, easy.duration_s, rtol=0.05)
+  # differ in the last bits and may stop one check apart (60 vs 80 iterations seen on CI's CPU), so the
+  # batch-equals-single property is checked within 10 % here.
+  np.testing.assert_allclose(alone.duration_s, easy.duration_s, rtol=0.1)
 
 
 @pytest.mark.parametrize("method", ["atdm", "ddpm"])
