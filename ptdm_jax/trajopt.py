@@ -374,12 +374,13 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     direction = jax.vmap(_lbfgs_direction)(grad, search.s, search.y, search.rho)
     return search._replace(value=value, grad=grad, direction=direction, step=jnp.ones_like(value))
 
-  def final_residual(x, candidate, intervals=config.num_pieces * config.samples_per_piece):
+  def final_residual(x, candidate, intervals):
+    """Final-xy error with x, y integrated over `intervals` Simpson intervals."""
     traj = build_trajectory(unravel(x), candidate, problem)
     return traj_lib.final_xy(traj, intervals) - problem.goal[:2]
 
   def residuals(x):
-    return jax.vmap(final_residual)(x, candidates)
+    return jax.vmap(final_residual, (0, 0, None))(x, candidates, config.num_pieces * config.samples_per_piece)
 
   def project(x):
     """Minimum-norm Gauss-Newton steps x <- x - J^T (J J^T)^-1 r on the final-xy residual r(x)."""

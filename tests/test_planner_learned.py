@@ -9,6 +9,7 @@ from ptdm_jax import clearance
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
+from ptdm_jax import trajopt
 
 CAPACITY = (8, 1, 1)
 TUCKED = list(robot_lib.DDMOMA.tucked_joints)
@@ -30,7 +31,9 @@ def _plan(planner, problems):
 
 @pytest.fixture(scope="module")
 def ptdm_planner(smoke_run):
-  return planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3)
+  # The optimiser's full-descent defaults: learned methods accept mid-descent (planner.LEARNED_TRAJOPT), where
+  # batched and single arithmetic, equal up to the last bits, may stop one check apart.
+  return planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3, trajopt_config=trajopt.TrajOptConfig())
 
 
 def _check_plan(out, scene):
@@ -47,10 +50,8 @@ def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planne
   assert not enclosed.success and enclosed.states is None
   (alone,) = _plan(ptdm_planner, [EASY])
   assert alone.success
-  # Learned methods accept mid-descent (planner.LEARNED_TRAJOPT), where batched and single arithmetic
-  # differ in the last bits and may stop one check apart (60 vs 80 iterations seen on CI's CPU), so the
-  # batch-equals-single property is checked within 10 % here.
-  np.testing.assert_allclose(alone.duration_s, easy.duration_s, rtol=0.1)
+  assert alone.info["iterations"] == easy.info["iterations"]
+  np.testing.assert_allclose(alone.duration_s, easy.duration_s, rtol=1e-3)
 
 
 @pytest.mark.parametrize("method", ["atdm", "ddpm"])
