@@ -23,8 +23,8 @@ from ptdm_jax import planner as planner_lib
 
 def run_family(planner, problems, batch: int) -> dict:
   outputs = []
-  # Compile outside the timed loop: the first problem is planned once as a warm-up.
-  planner.plan([problems[0].scene], [problems[0].start], [problems[0].goal])
+  # Compile outside the timed loop: one problem of every capacity bucket is planned first.
+  buckets = benchmarking.warm_up(planner, problems)
   for p in tqdm(problems, unit="plan", file=sys.stderr, leave=False):
     outputs.extend(planner.plan([p.scene], [p.start], [p.goal], ids=[p.id]))
   times = np.array([o.plan_time_ms for o in outputs])
@@ -34,7 +34,7 @@ def run_family(planner, problems, batch: int) -> dict:
     if not o.success:
       failures[o.info.get("failure", "?")] = failures.get(o.info.get("failure", "?"), 0) + 1
   strict = [benchmarking.strict_success(p, o) for p, o in zip(problems, outputs)]
-  row = {"problems": len(outputs), "success_rate": float(np.mean(strict)),
+  row = {"problems": len(outputs), "capacity_buckets": buckets, "success_rate": float(np.mean(strict)),
          "planner_verdict_rate": float(np.mean([o.success for o in outputs])),
          "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),
          "duration_s_mean": float(np.mean(durations)) if durations.size else None, "failures": failures}

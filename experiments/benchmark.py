@@ -41,7 +41,7 @@ def make_planner(method: str, family: str, args) -> planner_lib.Planner:
 
 
 def plan_all(planner, problems, desc: str) -> list:
-  planner.plan([problems[0].scene], [problems[0].start], [problems[0].goal])  # compile outside the timing
+  benchmarking.warm_up(planner, problems)  # compile every capacity bucket outside the timing
   return [planner.plan([p.scene], [p.start], [p.goal], ids=[p.id])[0]
           for p in tqdm(problems, desc=desc, unit="plan", file=sys.stderr, leave=False)]
 

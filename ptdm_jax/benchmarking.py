@@ -41,6 +41,18 @@ def median_seconds(fn: Callable[[], Any], repeats: int = 5, warmup: int = 1) -> 
   return float(np.median(times))
 
 
+def warm_up(planner, problems) -> int:
+  """Plans one problem of each capacity bucket among `problems` (batch 1), so that timed planning after it
+  never includes compilation; returns the number of buckets."""
+  from ptdm_jax import scene as scene_lib
+  first = {}
+  for p in problems:
+    first.setdefault(scene_lib.capacity_bucket(p.scene.counts()), p)
+  for p in first.values():
+    planner.plan([p.scene], [p.start], [p.goal])
+  return len(first)
+
+
 def write_result(name: str, payload: dict, directory: str = "results") -> str:
   """Writes results/<name>_<device tag>.json with the device and JAX version added; returns the path."""
   os.makedirs(directory, exist_ok=True)
