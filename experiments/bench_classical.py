@@ -24,7 +24,7 @@ from ptdm_jax import planner as planner_lib
 def run_family(planner, problems, batch: int) -> dict:
   outputs = []
   # Compile outside the timed loop: one problem of every capacity bucket is planned first.
-  buckets = benchmarking.warm_up(planner, problems)
+  buckets = benchmarking.warm_up(planner, [[p] for p in problems])
   for p in tqdm(problems, unit="plan", file=sys.stderr, leave=False):
     outputs.extend(planner.plan([p.scene], [p.start], [p.goal], ids=[p.id]))
   times = np.array([o.plan_time_ms for o in outputs])
@@ -39,15 +39,8 @@ def run_family(planner, problems, batch: int) -> dict:
          "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),
          "duration_s_mean": float(np.mean(durations)) if durations.size else None, "failures": failures}
   if batch > 1:
-    chunks = [problems[i:i + batch] for i in range(0, len(problems), batch)]
-    full = [c + [c[0]] * (batch - len(c)) for c in chunks]
-    planner.plan([p.scene for p in full[0]], [p.start for p in full[0]], [p.goal for p in full[0]])
-    total_ms = 0.0
-    for c in full:
-      outs = planner.plan([p.scene for p in c], [p.start for p in c], [p.goal for p in c])
-      total_ms += sum(o.plan_time_ms for o in outs)
     row["batch"] = batch
-    row["plans_per_s_batched"] = len(full) * batch / (total_ms / 1e3)
+    row["plans_per_s_batched"] = benchmarking.batched_rate(planner, problems, batch)
   return row
 
 

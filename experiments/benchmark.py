@@ -41,19 +41,9 @@ def make_planner(method: str, family: str, args) -> planner_lib.Planner:
 
 
 def plan_all(planner, problems, desc: str) -> list:
-  benchmarking.warm_up(planner, problems)  # compile every capacity bucket outside the timing
+  benchmarking.warm_up(planner, [[p] for p in problems])  # compile every capacity bucket outside the timing
   return [planner.plan([p.scene], [p.start], [p.goal], ids=[p.id])[0]
           for p in tqdm(problems, desc=desc, unit="plan", file=sys.stderr, leave=False)]
-
-
-def batched_rate(planner, problems, batch: int) -> float:
-  """Plans per second when planning `batch` problems per call (the last chunk padded)."""
-  chunks = [problems[i:i + batch] for i in range(0, len(problems), batch)]
-  chunks = [c + [c[0]] * (batch - len(c)) for c in chunks]
-  planner.plan([p.scene for p in chunks[0]], [p.start for p in chunks[0]], [p.goal for p in chunks[0]])
-  total_ms = sum(o.plan_time_ms for c in chunks
-                 for o in planner.plan([p.scene for p in c], [p.start for p in c], [p.goal for p in c]))
-  return len(chunks) * batch / (total_ms / 1e3)
 
 
 def diversity(method: planner_lib.LearnedMethod, problems, counts) -> dict:
@@ -180,7 +170,7 @@ def main(argv=None) -> int:
         continue
       row = row_of(problems, plan_all(planner, problems, f"{family} {method}"))
       if args.batch > 1:
-        row["plans_per_s_batched"] = batched_rate(planner, problems, args.batch)
+        row["plans_per_s_batched"] = benchmarking.batched_rate(planner, problems, args.batch)
       if isinstance(planner.method, planner_lib.LearnedMethod):
         row["diversity"] = {str(k): v for k, v in diversity(planner.method, problems, counts).items()}
         by_samples = {}

@@ -11,6 +11,8 @@ from typing import Any, Callable
 import jax
 import numpy as np
 
+from ptdm_jax import scene as scene_lib
+
 
 def device_name() -> str:
   """The accelerator's name (e.g. 'NVIDIA H100 80GB HBM3'), or the CPU's description."""
@@ -41,16 +43,33 @@ def median_seconds(fn: Callable[[], Any], repeats: int = 5, warmup: int = 1) -> 
   return float(np.median(times))
 
 
-def warm_up(planner, problems) -> int:
-  """Plans one problem of each capacity bucket among `problems` (batch 1), so that timed planning after it
-  never includes compilation; returns the number of buckets."""
-  from ptdm_jax import scene as scene_lib
+def _bucket(problems) -> tuple[int, int, int]:
+  """The capacity bucket `Planner.plan` compiles for when planning `problems` in one call."""
+  return scene_lib.capacity_bucket(tuple(int(c) for c in np.max([p.scene.counts() for p in problems], axis=0)))
+
+
+def _plan_batch(planner, problems):
+  return planner.plan([p.scene for p in problems], [p.start for p in problems], [p.goal for p in problems])
+
+
+def warm_up(planner, batches) -> int:
+  """Plans one batch of each capacity bucket among `batches` (lists of problems), so that timed planning
+  after it never includes compilation; returns the number of buckets."""
   first = {}
-  for p in problems:
-    first.setdefault(scene_lib.capacity_bucket(p.scene.counts()), p)
-  for p in first.values():
-    planner.plan([p.scene], [p.start], [p.goal])
+  for b in batches:
+    first.setdefault(_bucket(b), b)
+  for b in first.values():
+    _plan_batch(planner, b)
   return len(first)
+
+
+def batched_rate(planner, problems, batch: int) -> float:
+  """Plans per second when planning `batch` problems per call (the last chunk padded), after compilation."""
+  chunks = [problems[i:i + batch] for i in range(0, len(problems), batch)]
+  chunks = [c + [c[0]] * (batch - len(c)) for c in chunks]
+  warm_up(planner, chunks)
+  total_ms = sum(o.plan_time_ms for c in chunks for o in _plan_batch(planner, c))
+  return len(chunks) * batch / (total_ms / 1e3)
 
 
 def write_result(name: str, payload: dict, directory: str = "results") -> str:
@@ -65,7 +84,7 @@ def write_result(name: str, payload: dict, directory: str = "results") -> str:
 
 def strict_success(problem, output) -> bool:
   """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision)."""
-  from ptdm_jax import scene as scene_lib, validate  # MuJoCo is only needed here
+  from ptdm_jax import validate  # MuJoCo is only needed here
   if not output.success:
     return False
   referee = validate.make_referee(scene_lib.capacity_bucket(problem.scene.counts()))
