@@ -2,6 +2,7 @@
 
 A name is a family (one module here) optionally followed by variants, `family:variant[:variant]`:
   smoke      tiny model and data, a full run in about a minute on CPU (tests, first try)
+  cpu        a small model that trains on a 2-core CPU in under an hour (no GPU at hand)
   pspace     the Pspace ablation encoder      attention  the Attention ablation encoder
   ddpm       the vanilla DDPM baseline (Gaussian start, full schedule)
 """
@@ -28,7 +29,7 @@ def _ddpm(c):
   return c
 
 
-VARIANTS = {"smoke": base.smoke, "pspace": _encoder("pspace"), "attention": _encoder("attention"), "ddpm": _ddpm}
+VARIANTS = {"smoke": base.smoke, "cpu": base.cpu, "pspace": _encoder("pspace"), "attention": _encoder("attention"), "ddpm": _ddpm}
 
 
 def names() -> list[str]:

@@ -84,3 +84,20 @@ def smoke(c: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
   c.train.eval_batches = 1
   c.data.heldout_fraction = 0.1
   return c
+
+
+def cpu(c: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
+  """A model small enough to train on a 2-core CPU in under an hour (a stand-in while no GPU is lent):
+  1024 points, width 64, the safe loss on every 4th state (it is ~45 % of a full step on CPU)."""
+  c.num_points = 1024
+  c.model.d_model = 64
+  c.model.num_heads = 4
+  c.model.point_stages = ((64, 8), (64, 4))  # 1024 -> 128 -> 32 tokens
+  c.loss.safe_stride = 4
+  c.train.batch_size = 16
+  c.train.log_every = 25
+  c.train.checkpoint_every = 500
+  c.train.eval_batch_size = 16
+  c.train.eval_batches = 4
+  c.data.heldout_fraction = 0.05
+  return c
