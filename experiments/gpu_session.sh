@@ -5,9 +5,7 @@
 #   foundation  throughput of scenes + grids, FK, referee (experiments.bench_foundation)
 #   network     PTDM inference latency/throughput and training samples/s (experiments.bench_network)
 #   classical   classical planner on held-out problems (experiments.bench_classical)
-#   engine      expert data engine throughput alone on the GPU, ENGINE_SECONDS per family in ENGINE_FAMILIES;
-#               summaries in results/engine_<family>_alone_gpu.json
-#   data        expert data per family, all families at once on the one GPU, each time-boxed to DATA_SECONDS,
+#   data        expert data per family, one family after another, each time-boxed to DATA_SECONDS,
 #               into /tmp/data_<family>; engine summaries in results/engine_<family>_gpu.json
 #   train       the TRAIN_CONFIGS models at once (default: one PTDM per family), each time-boxed to
 #               TRAIN_SECONDS; a second call resumes; exported to assets/checkpoints/<config with : as ->
@@ -47,21 +45,17 @@ pack() {
 }
 for step in "$@"; do
   case $step in
-    foundation) run "${FOUNDATION_TIMEOUT:-240}" python3 -m experiments.bench_foundation ;;
+    # the module's default scene batch asks ~99 GiB for the grids at once on GPU (session 6, H200)
+    foundation) run "${FOUNDATION_TIMEOUT:-240}" python3 -m experiments.bench_foundation \
+                  ${FOUNDATION_ARGS:---scene-batch 256 --referee-states 4096 --repeats 3} ;;
     network) run "${NETWORK_TIMEOUT:-240}" python3 -m experiments.bench_network ;;
     classical) run "${CLASSICAL_TIMEOUT:-400}" python3 -m experiments.bench_classical --num "${CLASSICAL_NUM:-200}" \
                  --batch "${CLASSICAL_BATCH:-64}" --families "$families" ;;
-    engine) for f in ${ENGINE_FAMILIES:-cuboids}; do
-              run "$(( ${ENGINE_SECONDS:-60} + 150 ))" python3 -m envgen.generate --config="$f" --num 10000000 \
-                --out "/tmp/engine_$f" --batch "${ENGINE_BATCH:-256}" --max-seconds "${ENGINE_SECONDS:-60}" \
-                --summary "results/engine_${f}_alone_gpu.json"; done ;;
-    data) names=()
-          for f in ${families//,/ }; do
-            spawn "data_$f" "$(( ${DATA_SECONDS:-60} + 150 ))" python3 -m envgen.generate --config="$f" --num 10000000 \
+    # one family after another: a chunk of 256 needs up to ~50 GiB, three at once ran out of memory (session 6)
+    data) for f in ${families//,/ }; do
+            run "$(( ${DATA_SECONDS:-60} + 150 ))" python3 -m envgen.generate --config="$f" --num 10000000 \
               --out "/tmp/data_$f" --batch "${ENGINE_BATCH:-256}" --max-seconds "${DATA_SECONDS:-60}" \
-              --summary "results/engine_${f}_gpu.json"
-            names+=("data_$f"); done
-          finish_parallel "${names[@]}" ;;
+              --summary "results/engine_${f}_gpu.json"; done ;;
     train) names=()
            for c in ${TRAIN_CONFIGS:-${families//,/ }}; do
              name=${c//:/-}
