@@ -25,8 +25,7 @@ from ptdm_jax import scene as scene_lib
 
 def _problems(family: str, num: int):
   problems = heldout.heldout_problems(family, num)
-  capacity = scene_lib.capacity_bucket(tuple(int(c) for c in np.max([p.scene.counts() for p in problems], 0)))
-  scenes = scene_lib.stack_scenes([scene_lib.pad_scene(p.scene, capacity) for p in problems])
+  scenes = scene_lib.pad_and_stack([p.scene for p in problems])
   return scenes, jnp.asarray(np.stack([p.start for p in problems]), jnp.float32), \
       jnp.asarray(np.stack([p.goal for p in problems]), jnp.float32)
 

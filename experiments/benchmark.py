@@ -50,8 +50,7 @@ def diversity(method: planner_lib.LearnedMethod, problems, counts) -> dict:
   """Mean D.S. of the raw network paths per sample count."""
   out = {}
   scenes = [p.scene for p in problems]
-  capacity = scene_lib.capacity_bucket(tuple(int(c) for c in np.max([s.counts() for s in scenes], axis=0)))
-  batch = scene_lib.stack_scenes([scene_lib.pad_scene(s, capacity) for s in scenes])
+  batch = scene_lib.pad_and_stack(scenes)
   prepared = jax.vmap(planner_lib.prepare)(batch, np.stack([p.start for p in problems]).astype(np.float32),
                                            np.stack([p.goal for p in problems]).astype(np.float32))
   for n in counts:

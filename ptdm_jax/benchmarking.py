@@ -43,11 +43,6 @@ def median_seconds(fn: Callable[[], Any], repeats: int = 5, warmup: int = 1) -> 
   return float(np.median(times))
 
 
-def _bucket(problems) -> tuple[int, int, int]:
-  """The capacity bucket `Planner.plan` compiles for when planning `problems` in one call."""
-  return scene_lib.capacity_bucket(tuple(int(c) for c in np.max([p.scene.counts() for p in problems], axis=0)))
-
-
 def _plan_batch(planner, problems):
   return planner.plan([p.scene for p in problems], [p.start for p in problems], [p.goal for p in problems])
 
@@ -57,7 +52,7 @@ def warm_up(planner, batches) -> int:
   after it never includes compilation; returns the number of buckets."""
   first = {}
   for b in batches:
-    first.setdefault(_bucket(b), b)
+    first.setdefault(scene_lib.common_capacity([p.scene for p in b]), b)  # what Planner.plan compiles for
   for b in first.values():
     _plan_batch(planner, b)
   return len(first)

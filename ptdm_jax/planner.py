@@ -243,9 +243,7 @@ class Planner:
     ids = [str(i) for i in range(n)] if ids is None else [str(i) for i in ids]
     starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
-    counts = np.max(np.array([s.counts() for s in scenes]), axis=0)
-    capacity = scene_lib.capacity_bucket(tuple(int(c) for c in counts))
-    batch = scene_lib.stack_scenes([scene_lib.pad_scene(s, capacity) for s in scenes])
+    batch = scene_lib.pad_and_stack(scenes)
     problems = jax.block_until_ready(self._prepare(batch, jnp.asarray(starts), jnp.asarray(goals)))
 
     if isinstance(self.method, OmplMethod):

@@ -29,7 +29,8 @@ def _ddpm(c):
   return c
 
 
-VARIANTS = {"smoke": base.smoke, "cpu": base.cpu, "pspace": _encoder("pspace"), "attention": _encoder("attention"), "ddpm": _ddpm}
+VARIANTS = {"smoke": base.smoke, "cpu": base.cpu, "pspace": _encoder("pspace"), "attention": _encoder("attention"),
+            "ddpm": _ddpm}
 
 
 def names() -> list[str]:
