@@ -85,25 +85,34 @@ class Engine:
                                                      jax.sharding.PartitionSpec("data"))
     self._device_chunk = jax.jit(_chunk_on_device, static_argnums=3)
     self.rejects = collections.Counter()
+    self.seconds = collections.Counter()  # wall time per stage: device planning, host-driven referee
 
   def chunk(self, index: int) -> data_lib.Shard:
     """The valid samples of chunk `index` (deterministic in (seed, index))."""
     keys = jax.device_put(chunk_keys(self.seed, index, self.config.batch), self._keys_sharding)
+    started = time.perf_counter()
     out = jax.device_get(self._device_chunk(*keys, self.family_config, self.config))
+    self.seconds["planning"] += time.perf_counter() - started
     ok = out["problem_ok"].copy()
     self.rejects["no_problem"] += int(np.sum(~ok))
     for reason, passed in (("no_route", out["route_ok"]), ("optimizer", out["solved"]),
                            ("too_long", out["duration"] <= self.config.max_duration)):
       self.rejects[reason] += int(np.sum(ok & ~passed))
       ok &= passed
+    started = time.perf_counter()
     if np.any(ok):
       keep = np.nonzero(ok)[0]
       scenes = jax.tree.map(lambda x: x[keep], out["scenes"])
       referee = validate.make_referee(tuple(out["scenes"].capacity))
-      scene_hit, self_hit = referee.check(scenes, out["dense"][keep], check_limits=False)
+      # States past a trajectory's end repeat its final state: check each only up to there (a third
+      # of the padded steps at a typical 10 s of the 30 s allowed).
+      lengths = np.minimum(np.ceil(out["duration"][keep] / self.config.check_dt).astype(int) + 1,
+                           self.config.check_steps + 1)
+      scene_hit, self_hit = referee.check(scenes, out["dense"][keep], check_limits=False, lengths=lengths)
       clean = ~np.any(np.asarray(scene_hit) | np.asarray(self_hit), axis=1)
       self.rejects["referee"] += int(np.sum(~clean))
       ok[keep[~clean]] = False
+    self.seconds["referee"] += time.perf_counter() - started
     keep = np.nonzero(ok)[0]
     return data_lib.Shard(
         scenes=jax.tree.map(lambda x: np.asarray(x[keep]), out["scenes"]),
@@ -170,7 +179,8 @@ class Engine:
                "first_chunk_seconds": first_chunk_seconds,
                "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
                "batch": self.config.batch,
-               "rejects": {r: self.rejects[r] for r in REJECT_REASONS}, "device": benchmarking.device_name(),
+               "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
+               "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()}, "device": benchmarking.device_name(),
                "devices": int(self._keys_sharding.mesh.devices.size)}
     if num_workers == 1:
       data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})

@@ -5,8 +5,8 @@
 #   foundation  throughput of scenes + grids, FK, referee (experiments.bench_foundation)
 #   network     PTDM inference latency/throughput and training samples/s (experiments.bench_network)
 #   classical   classical planner on held-out problems (experiments.bench_classical)
-#   data        expert data per family, one family after another, each time-boxed to DATA_SECONDS,
-#               into /tmp/data_<family>; engine summaries in results/engine_<family>_gpu.json
+#   data        expert data of every family at once, each time-boxed to DATA_SECONDS, into
+#               /tmp/data_<family>; engine summaries in results/engine_<family>_gpu.json
 #   train       the TRAIN_CONFIGS models at once (default: one PTDM per family), each time-boxed to
 #               TRAIN_SECONDS; a second call resumes; exported to assets/checkpoints/<config with : as ->
 #   benchmark   experiments.benchmark (BENCH_ARGS)
@@ -51,11 +51,15 @@ for step in "$@"; do
     network) run "${NETWORK_TIMEOUT:-240}" python3 -m experiments.bench_network ;;
     classical) run "${CLASSICAL_TIMEOUT:-400}" python3 -m experiments.bench_classical --num "${CLASSICAL_NUM:-200}" \
                  --batch "${CLASSICAL_BATCH:-64}" --families "$families" ;;
-    # one family after another: a chunk of 256 needs up to ~50 GiB, three at once ran out of memory (session 6)
-    data) for f in ${families//,/ }; do
-            run "$(( ${DATA_SECONDS:-60} + 150 ))" python3 -m envgen.generate --config="$f" --num 10000000 \
-              --out "/tmp/data_$f" --batch "${ENGINE_BATCH:-256}" --max-seconds "${DATA_SECONDS:-60}" \
-              --summary "results/engine_${f}_gpu.json"; done ;;
+    # the families at once, sharing the GPU (the 3-D grids are built in slices since session 7: a chunk of
+    # 512 needs ~20 GiB; before, 256 asked ~50 GiB and three at once ran out of memory)
+    data) names=()
+          for f in ${families//,/ }; do
+            spawn "data_$f" "$(( ${DATA_SECONDS:-60} + 200 ))" python3 -m envgen.generate --config="$f" \
+              --num 10000000 --out "/tmp/data_$f" --batch "${ENGINE_BATCH:-512}" --max-seconds "${DATA_SECONDS:-60}" \
+              --summary "results/engine_${f}_gpu.json"
+            names+=("data_$f"); done
+          finish_parallel "${names[@]}" ;;
     train) names=()
            for c in ${TRAIN_CONFIGS:-${families//,/ }}; do
              name=${c//:/-}

@@ -16,6 +16,7 @@ from ptdm_jax import scene as scene_lib
 
 DEFAULT_SHAPE = (100, 100, 16)
 DEFAULT_RESOLUTION = 0.1
+GRID_SLICE = 10_000  # points evaluated together while building a 3-D grid
 _CORNERS = {d: np.array([[(c >> k) & 1 for k in range(d)] for c in range(2**d)]) for d in (2, 3)}
 
 
@@ -38,7 +39,9 @@ def build_sdf_grid(scene: scene_lib.Scene, shape: tuple[int, int, int] = DEFAULT
                    resolution: float = DEFAULT_RESOLUTION) -> SdfGrid:
   """Samples the scene's exact 3-D SDF at the cell centres of a grid starting at the room's lower corner."""
   points = cell_centres(scene.bounds_min, shape, resolution).reshape(-1, 3)
-  values = jax.vmap(scene_lib.scene_sdf, (None, 0))(scene, points).reshape(shape)
+  # In slices of points: all at once held ~230 MB per scene of per-primitive temporaries (1 GiB-scale
+  # per batch of a few scenes), which capped the data engine's batch on the GPU.
+  values = jax.lax.map(lambda p: scene_lib.scene_sdf(scene, p), points, batch_size=GRID_SLICE).reshape(shape)
   return SdfGrid(values, scene.bounds_min + 0.5 * resolution, jnp.asarray(resolution, values.dtype))
 
 
