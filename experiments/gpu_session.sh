@@ -8,8 +8,9 @@
 #   data        expert data of every family at once, each time-boxed to DATA_SECONDS, into
 #               /tmp/data_<family>; engine summaries in results/engine_<family>_gpu.json
 #   train       the TRAIN_CONFIGS models at once (default: one PTDM per family), each time-boxed to
-#               TRAIN_SECONDS; a second call resumes; exported to assets/checkpoints/<config with : as ->
-#   benchmark   experiments.benchmark (BENCH_ARGS)
+#               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
+#               brought back as assets/checkpoints/<that name>
+#   benchmark   experiments.benchmark (BENCH_ARGS) on the models in /tmp/models
 # Logs go to $OUT/session.log; results/, the logs and the exported models come back as two tarballs,
 # rebuilt after every step so that a step cut off by the time limit loses nothing before it.
 set -u
@@ -74,9 +75,11 @@ for step in "$@"; do
              cp "/tmp/run_$name/eval.json" "results/train/eval_$name.json" 2>/dev/null
              cp "/tmp/run_$name/metrics.jsonl" "results/train/metrics_$name.jsonl" 2>/dev/null
              cp "/tmp/run_$name/loss.png" "results/train/loss_$name.png" 2>/dev/null
-             run 120 python3 -c "from ptdm_jax import checkpoint; checkpoint.export_model('/tmp/run_$name', 'assets/checkpoints/$name')"
+             # /tmp/models outlives the call on a warm machine (the repository copy is refreshed each call)
+             run 120 python3 -c "from ptdm_jax import checkpoint; checkpoint.export_model('/tmp/run_$name', '/tmp/models/$name')" \
+               && mkdir -p assets/checkpoints && cp -r "/tmp/models/$name" assets/checkpoints/
            done ;;
-    benchmark) run "${BENCH_TIMEOUT:-400}" python3 -m experiments.benchmark ${BENCH_ARGS:-} ;;
+    benchmark) run "${BENCH_TIMEOUT:-400}" python3 -m experiments.benchmark --checkpoints /tmp/models ${BENCH_ARGS:-} ;;
   esac
   pack
 done
