@@ -144,12 +144,7 @@ def self_clearances(state: jax.Array, robot: RobotSpec = DDMOMA) -> tuple[jax.Ar
   the distance between surfaces; for each checked sphere the larger of its height above the chassis
   top (+ margin) and its distance outside the chassis radius, the rule of the robot's reference sheet.
   """
-  return self_clearances_at(sphere_centres(state, robot), state, robot)
-
-
-def self_clearances_at(centres: jax.Array, state: jax.Array, robot: RobotSpec = DDMOMA
-                       ) -> tuple[jax.Array, jax.Array]:
-  """`self_clearances` from the state's (12, 3) sphere centres, for callers that already have them."""
+  centres = sphere_centres(state, robot)
   radii = sphere_radii(robot)
   pairs = robot.self_collision_pairs
   gaps = geometry.safe_norm(centres[pairs[:, 0]] - centres[pairs[:, 1]]) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
