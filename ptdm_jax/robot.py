@@ -94,42 +94,42 @@ class ArmPoints(NamedTuple):
   mount_position: jax.Array  # (3,)
 
 
-def _rot_z(angle: jax.Array) -> jax.Array:
+def _turn(columns: tuple[jax.Array, jax.Array, jax.Array], axis: str, angle: jax.Array):
+  """The columns of `R @ R_axis(angle)` from those of R (a rotation about local z or y mixes two columns).
+
+  Written column-wise rather than as 3x3 products so that the whole chain stays elementwise: on GPU,
+  batched 3x3 dots run as separate small-matrix kernels, which made FK several times slower than the
+  arithmetic it needs.
+  """
   c, s = jnp.cos(angle), jnp.sin(angle)
-  zero, one = jnp.zeros_like(c), jnp.ones_like(c)
-  return jnp.array([[c, -s, zero], [s, c, zero], [zero, zero, one]])
-
-
-def _rot_y(angle: jax.Array) -> jax.Array:
-  c, s = jnp.cos(angle), jnp.sin(angle)
-  zero, one = jnp.zeros_like(c), jnp.ones_like(c)
-  return jnp.array([[c, zero, s], [zero, one, zero], [-s, zero, c]])
-
-
-_AXIS_ROTATION = {"z": _rot_z, "y": _rot_y}
+  x, y, z = columns
+  if axis == "z":
+    return (c * x + s * y, c * y - s * x, z)
+  return (c * x - s * z, y, s * x + c * z)
 
 
 def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints:
   """Collision-sphere centres, joint origins and mount position of one state `[x, y, theta, q1..q7]`."""
   x, y, theta, q = state[0], state[1], state[2], state[3:]
-  base_rotation = _rot_z(theta)
-  mount_position = (jnp.array([x, y, robot.chassis_size[2]])
-                    + base_rotation @ jnp.asarray(robot.mount_offset, state.dtype))
-  rotation = _rot_z(theta + robot.mount_yaw)
+  c, s = jnp.cos(theta), jnp.sin(theta)
+  mx, my, mz = robot.mount_offset
+  mount_position = jnp.stack([x + c * mx - s * my, y + s * mx + c * my,
+                              jnp.full_like(x, robot.chassis_size[2] + mz)])
+  zero, one = jnp.zeros_like(x), jnp.ones_like(x)
+  yaw = theta + robot.mount_yaw
+  columns = (jnp.stack([jnp.cos(yaw), jnp.sin(yaw), zero]), jnp.stack([-jnp.sin(yaw), jnp.cos(yaw), zero]),
+             jnp.stack([zero, zero, one]))
   position = mount_position
   segment_starts, segment_axes = [], []
   for i, length in enumerate(robot.segment_lengths):
-    z_axis = rotation[:, 2]
     segment_starts.append(position)
-    segment_axes.append(z_axis)
-    position = position + z_axis * length
+    segment_axes.append(columns[2])
+    position = position + columns[2] * length
     if i < NUM_JOINTS:
-      rotation = rotation @ _AXIS_ROTATION[robot.joint_axes[i]](q[i])
-  starts, axes = jnp.stack(segment_starts), jnp.stack(segment_axes)
-  seg = np.asarray(robot.sphere_segment)
-  offsets = jnp.asarray(robot.sphere_offset, state.dtype)[:, None]
-  sphere_centres = starts[seg] + axes[seg] * offsets
-  return ArmPoints(sphere_centres, starts[1:NUM_JOINTS + 1], mount_position)
+      columns = _turn(columns, robot.joint_axes[i], q[i])
+  sphere_centres = jnp.stack([segment_starts[k] + segment_axes[k] * offset
+                              for k, offset in zip(robot.sphere_segment, robot.sphere_offset)])
+  return ArmPoints(sphere_centres, jnp.stack(segment_starts[1:NUM_JOINTS + 1]), mount_position)
 
 
 def sphere_centres(state: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
