@@ -27,6 +27,7 @@ from envgen import families
 from envgen import problems as problems_lib
 from ptdm_jax import benchmarking
 from ptdm_jax import classical
+from ptdm_jax import clearance
 from ptdm_jax import data as data_lib
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import trajectory as traj_lib
@@ -42,6 +43,12 @@ class EngineConfig:
   batch: int = 64  # scenes (one problem each) per chunk
   check_dt: float = 0.02  # referee sampling step (s)
   max_duration: float = 30.0  # longer trajectories are rejected (s)
+  # MJX re-checks the states whose exact clearance to the scene or to the chassis keep-out is below this band
+  # (m), plus every audit_every-th state of each trajectory whatever its clearance; None: every state. The
+  # referee agrees with the exact SDF on >= 99.5 % of states more than 1 cm from contact (test_validate.py),
+  # so far from contact it mostly repeats the exact check; the audit keeps an independent sample there.
+  referee_band: float | None = 0.03
+  audit_every: int = 8
   classical: classical.ClassicalConfig = classical.ClassicalConfig()
 
   @property
@@ -64,8 +71,15 @@ def _chunk_on_device(scene_keys: jax.Array, problem_keys: jax.Array, family_conf
   trajectories = jax.vmap(trajopt.best_trajectory)(out.result, out.candidates, problems)
   dense = jax.vmap(traj_lib.states_at_steps, (0, None, None))(trajectories, config.check_dt, config.check_steps)
   paths = jax.vmap(traj_lib.resample_by_arc_length, (0, None))(dense, PATH_POINTS)
+  def nearest(scene, state):
+    # Where the referee's stand-in geometry can disagree with the exact one. Sphere pairs are exact spheres
+    # in both (and some pairs are 3 mm apart in every posture, so a band on them would select every state).
+    c = clearance.state_clearances(scene, state)
+    return jnp.minimum(jnp.minimum(c.base, c.arm), c.chassis)
+  clearances = jax.vmap(jax.vmap(nearest, (None, 0)))(scenes, dense)
   return dict(scenes=scenes, starts=starts, goals=goals, problem_ok=ok, route_ok=jnp.any(out.routes.valid, -1),
-              solved=out.result.success, duration=trajectories.duration, dense=dense, paths=paths)
+              solved=out.result.success, duration=trajectories.duration, dense=dense, paths=paths,
+              clearances=clearances)
 
 
 class Engine:
@@ -86,6 +100,9 @@ class Engine:
     self._device_chunk = jax.jit(_chunk_on_device, static_argnums=3)
     self.rejects = collections.Counter()
     self.seconds = collections.Counter()  # wall time per stage: device planning, host-driven referee
+    # States of accepted trajectories, those the referee checked, and checked states it flagged although
+    # their exact clearance was beyond the band (the states the triage trusts would be like these).
+    self.referee_states = collections.Counter(in_trajectories=0, checked=0, flagged_beyond_band=0)
 
   def chunk(self, index: int) -> data_lib.Shard:
     """The valid samples of chunk `index` (deterministic in (seed, index))."""
@@ -104,12 +121,20 @@ class Engine:
       keep = np.nonzero(ok)[0]
       scenes = jax.tree.map(lambda x: x[keep], out["scenes"])
       referee = validate.make_referee(tuple(out["scenes"].capacity))
-      # States past a trajectory's end repeat its final state: check each only up to there (a third
-      # of the padded steps at a typical 10 s of the 30 s allowed).
-      lengths = np.minimum(np.ceil(out["duration"][keep] / self.config.check_dt).astype(int) + 1,
-                           self.config.check_steps + 1)
-      scene_hit, self_hit = referee.check(scenes, out["dense"][keep], check_limits=False, lengths=lengths)
-      clean = ~np.any(np.asarray(scene_hit) | np.asarray(self_hit), axis=1)
+      # States past a trajectory's end repeat its final state: only those up to there count.
+      ends = np.minimum(traj_lib.steps_to_end(out["duration"][keep], self.config.check_dt), self.config.check_steps)
+      steps = np.arange(self.config.check_steps + 1)[None, :]
+      in_trajectory = steps <= ends[:, None]
+      where = in_trajectory
+      beyond_band = np.zeros_like(in_trajectory)
+      if self.config.referee_band is not None:
+        beyond_band = out["clearances"][keep] >= self.config.referee_band
+        where = in_trajectory & (~beyond_band | (steps % self.config.audit_every == 0))
+      scene_hit, self_hit = referee.check(scenes, out["dense"][keep], check_limits=False, where=where)
+      hit = np.asarray(scene_hit) | np.asarray(self_hit)
+      self.referee_states.update(in_trajectories=int(in_trajectory.sum()), checked=int(where.sum()),
+                                 flagged_beyond_band=int(np.sum(hit & beyond_band)))
+      clean = ~np.any(hit, axis=1)
       self.rejects["referee"] += int(np.sum(~clean))
       ok[keep[~clean]] = False
     self.seconds["referee"] += time.perf_counter() - started
@@ -180,7 +205,9 @@ class Engine:
                "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
                "batch": self.config.batch,
                "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
-               "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()}, "device": benchmarking.device_name(),
+               "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},
+               "referee_band": self.config.referee_band, "audit_every": self.config.audit_every,
+               "referee_states": dict(self.referee_states), "device": benchmarking.device_name(),
                "devices": int(self._keys_sharding.mesh.devices.size)}
     if num_workers == 1:
       data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})

@@ -52,12 +52,13 @@ for step in "$@"; do
     network) run "${NETWORK_TIMEOUT:-240}" python3 -m experiments.bench_network ;;
     classical) run "${CLASSICAL_TIMEOUT:-400}" python3 -m experiments.bench_classical --num "${CLASSICAL_NUM:-200}" \
                  --batch "${CLASSICAL_BATCH:-64}" --families "$families" ;;
-    # the families at once, sharing the GPU (the 3-D grids are built in slices since session 7: a chunk of
-    # 512 needs ~20 GiB; before, 256 asked ~50 GiB and three at once ran out of memory)
+    # the families at once, sharing the GPU (the 3-D grids are built in slices since session 7); Indoor at half
+    # the batch: at 512 beside the other two it ran out of the H100's memory (session 8)
     data) names=()
           for f in ${families//,/ }; do
+            batch=${ENGINE_BATCH:-512}; [ "$f" = indoor ] && batch=$(( batch / 2 ))
             spawn "data_$f" "$(( ${DATA_SECONDS:-60} + 200 ))" python3 -m envgen.generate --config="$f" \
-              --num 10000000 --out "/tmp/data_$f" --batch "${ENGINE_BATCH:-512}" --max-seconds "${DATA_SECONDS:-60}" \
+              --num 10000000 --out "/tmp/data_$f" --batch "$batch" --max-seconds "${DATA_SECONDS:-60}" \
               --summary "results/engine_${f}_gpu.json"
             names+=("data_$f"); done
           finish_parallel "${names[@]}" ;;

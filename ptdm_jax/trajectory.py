@@ -162,6 +162,12 @@ def states_at_steps(traj: Trajectory, dt: float, num_steps: int) -> jax.Array:
 _states_at_steps = jax.jit(states_at_steps, static_argnums=(1, 2))
 
 
+def steps_to_end(duration, dt: float) -> np.ndarray:
+  """Host-side, elementwise: the number of dt steps that reach t = duration, so rows 0..that of
+  `states_at_steps` are the trajectory and later rows repeat its final state."""
+  return np.ceil(np.asarray(duration, np.float64) / dt - 1e-9).astype(int)
+
+
 def states_every(traj: Trajectory, dt: float = 0.01) -> np.ndarray:
   """Host-side: (M, 10) float64 states from t = 0 to T every dt seconds, the last one at exactly T.
 
@@ -170,7 +176,7 @@ def states_every(traj: Trajectory, dt: float = 0.01) -> np.ndarray:
   duration = float(traj.duration)
   if not np.isfinite(duration) or duration <= 0.0:
     raise ValueError(f"duration: expected a positive finite number of seconds, got {duration}")
-  steps = int(np.ceil(duration / dt - 1e-9))
+  steps = int(steps_to_end(duration, dt))
   bucket = 1 << max(8, (steps - 1).bit_length())
   states = np.asarray(_states_at_steps(traj, float(dt), bucket), dtype=np.float64)
   return states[:steps + 1]

@@ -486,7 +486,7 @@ class Referee:
   # -- host API --------------------------------------------------------------------------------------
 
   def check_detailed(self, scenes: scene_lib.Scene, states, check_limits: bool = True,
-                     lengths=None) -> Flags:
+                     where=None) -> Flags:
     """`check`, with the base-overflow flags as well (states re-checked against every slot)."""
     batch_shape = np.shape(scenes.box_mask)[:-1]
     if len(batch_shape) > 1:
@@ -506,12 +506,12 @@ class Referee:
     which = (np.repeat(np.arange(batch_shape[0]), flat.shape[0] // batch_shape[0]) if batch_shape
              else np.zeros(flat.shape[0], np.int32))
     checked = np.ones(flat.shape[0], bool)
-    if lengths is not None:
-      lengths = np.asarray(lengths)
-      if states.ndim != 3 or lengths.shape != states.shape[:1]:
-        raise ValueError(f"lengths: expected shape ({states.shape[0]},) with states (S, T, 10), got "
-                         f"{lengths.shape} with states {states.shape}")
-      checked = (np.arange(states.shape[1])[None, :] < lengths[:, None]).reshape(-1)
+    if where is not None:
+      where = np.asarray(where)
+      if where.dtype != bool or where.shape != shape:
+        raise ValueError(f"where: expected a boolean array of shape {shape} (the states' leading shape), got "
+                         f"{where.dtype} {where.shape}")
+      checked = where.reshape(-1)
     scene_hit, self_hit, overflow = (np.zeros(flat.shape[0], bool) for _ in range(3))
     rows = np.nonzero(checked)[0]
     if rows.size:
@@ -542,17 +542,17 @@ class Referee:
     return make_referee(self.capacity, self.robot, self.sides, full)
 
   def check(self, scenes: scene_lib.Scene, states, check_limits: bool = True,
-            lengths=None) -> tuple[np.ndarray, np.ndarray]:
+            where=None) -> tuple[np.ndarray, np.ndarray]:
     """Collision flags of states in one scene, or of states each paired with its own scene.
 
     scenes: one Scene (all states (..., 10) in it) or a batch with leading shape (S,) (states (S, ..., 10),
       row s in scene s), of this referee's capacity.
-    lengths: optional (S,) with states (S, T, 10): only the first lengths[s] states of row s are checked
-      (trajectories of different durations padded to one T); the rest come back False.
+    where: optional boolean array of the states' leading shape: only the states marked True are checked
+      (e.g. not the padded tails of trajectories of different durations); the rest come back False.
     Returns (scene_collision, self_collision), boolean numpy arrays of the states' leading shape.
     Raises ValueError naming the field for malformed states or scenes.
     """
-    flags = self.check_detailed(scenes, states, check_limits, lengths)
+    flags = self.check_detailed(scenes, states, check_limits, where)
     return flags.scene_collision, flags.self_collision
 
 

@@ -216,14 +216,14 @@ def test_two_scenes_in_one_call_match_each_alone(referee, scene, states, flags):
   np.testing.assert_array_equal(batched.self_collision[1], alone.self_collision)
   # The scenes differ, so the substitution did something.
   assert (batched.scene_collision[0] != batched.scene_collision[1]).any()
-  # Ragged rows (trajectories padded to one length): only each row's leading states are checked.
-  lengths = np.array([32, 20])
-  ragged = referee.check_detailed(scene_lib.stack_scenes([scene, other]), np.stack([rows, rows]), lengths=lengths)
+  # Only the states marked in `where` are checked (e.g. ragged rows: trajectories padded to one length).
+  where = np.arange(32)[None, :] < np.array([32, 20])[:, None]
+  ragged = referee.check_detailed(scene_lib.stack_scenes([scene, other]), np.stack([rows, rows]), where=where)
   np.testing.assert_array_equal(ragged.scene_collision[0], batched.scene_collision[0])
   np.testing.assert_array_equal(ragged.scene_collision[1, :20], batched.scene_collision[1, :20])
   assert not ragged.scene_collision[1, 20:].any() and not ragged.self_collision[1, 20:].any()
-  with pytest.raises(ValueError, match="lengths: expected shape"):
-    referee.check(scene_lib.stack_scenes([scene, other]), np.stack([rows, rows]), lengths=lengths[:1])
+  with pytest.raises(ValueError, match="where: expected a boolean array of shape"):
+    referee.check(scene_lib.stack_scenes([scene, other]), np.stack([rows, rows]), where=where[:1])
 
 
 def test_masked_slots_are_ignored(referee, scene, states):
