@@ -79,6 +79,9 @@ class Method:
   def solve(self, problems: trajopt.PlanningProblem) -> tuple[trajopt.Result, trajopt.Candidate]:
     raise NotImplementedError
 
+  def replicate(self, sharding: jax.sharding.Sharding) -> None:
+    """Puts the method's own arrays (a network's weights) on every device of a batch split over several."""
+
 
 class ClassicalMethod(Method):
   """Geodesic routes + arm seeds + vmapped optimisation (`ptdm_jax.classical`)."""
@@ -159,6 +162,9 @@ class LearnedMethod(Method):
   def solve(self, problems):
     return self._solve(self.model, problems, self.key)
 
+  def replicate(self, sharding):
+    self.model = jax.device_put(self.model, sharding)
+
   def sample_paths(self, problems: trajopt.PlanningProblem, num_samples: int) -> jax.Array:
     """(B, num_samples, 64, 10) the raw network paths of a batch of problems (before any optimisation)."""
     return self._sample(self.model, problems, self.key, num_samples)
@@ -187,13 +193,25 @@ def make_method(name: str, **kwargs) -> Method:
 
 
 class Planner:
-  """Plans batches of problems with one method; compiled once per (capacity bucket, batch size)."""
+  """Plans batches of problems with one method; compiled once per (capacity bucket, batch size).
+
+  A batch is split over `devices` local devices (default: all): the problems are placed along a 1-D mesh
+  and the compiler partitions the method's vmapped solve; a batch that does not divide evenly is padded
+  with copies of its last problem, which are dropped from the outputs.
+  """
 
   def __init__(self, method: str | Method = "classical", dt: float = DT, confirm: str = "exact",
-               fallback: bool = False, fallback_time: float = 2.0, **method_kwargs):
+               fallback: bool = False, fallback_time: float = 2.0, devices: int | None = None, **method_kwargs):
     if confirm not in ("exact", "mjx"):
       raise ValueError(f"confirm: expected 'exact' or 'mjx', got {confirm!r}")
+    available = jax.local_device_count()
+    if devices is not None and not 1 <= devices <= available:
+      raise ValueError(f"devices: {devices} is not in 1..{available} (this host's devices)")
     self.method = make_method(method, **method_kwargs) if isinstance(method, str) else method
+    mesh = jax.sharding.Mesh(np.asarray(jax.local_devices()[:devices or available]), ("data",))
+    self._split = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("data"))
+    if mesh.size > 1:
+      self.method.replicate(jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
     self.dt = dt
     self.confirm = confirm
     self._prepare = jax.jit(jax.vmap(prepare))
@@ -244,7 +262,11 @@ class Planner:
     starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
     batch = scene_lib.pad_and_stack(scenes)
-    problems = jax.block_until_ready(self._prepare(batch, jnp.asarray(starts), jnp.asarray(goals)))
+    # Pad to a multiple of the devices with copies of the last problem.
+    padded = -n % self._split.mesh.size
+    repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], padded, 0)])
+    inputs = jax.device_put(jax.tree.map(repeat_last, (batch, starts, goals)), self._split)
+    problems = jax.block_until_ready(self._prepare(*inputs))
 
     if isinstance(self.method, OmplMethod):
       return [self._plan_ompl(jax.tree.map(lambda x: x[i], problems), scene_lib.index_scene(batch, i), ids[i])
@@ -276,7 +298,8 @@ class Planner:
           plan_time_ms=1e3 * (solve_time / n + confirm_time),
           duration_s=float(traj.duration) if states is not None else None,
           dt=self.dt, states=states if verdict else None,
-          info={"iterations": int(np.asarray(result.iterations)[i]), "expert": expert}
+          info={"iterations": int(np.asarray(result.iterations)[i]), "expert": expert,
+                "devices": len(result.success.sharding.device_set)}
           | ({} if verdict else {"failure": reason})))
     return outputs
 

@@ -2,7 +2,8 @@
 
 Checks, printing one JSON line: a train step on 4 devices equals 1 device at the same global batch (and
 the batch is split 4 ways); a checkpoint saved under 4 devices restores under 1, and back; the data engine
-on 4 devices keeps the same valid samples as on 1 (a small classical config keeps it quick).
+on 4 devices keeps the same valid samples as on 1 (a small classical config keeps it quick); a planner batch
+split over 4 devices plans as on 1.
 """
 
 import json
@@ -20,6 +21,8 @@ from envgen import generate  # noqa: E402
 from envgen import synthetic  # noqa: E402
 from experiments import configs  # noqa: E402
 from ptdm_jax import classical  # noqa: E402
+from ptdm_jax import planner as planner_lib  # noqa: E402
+from ptdm_jax import scene as scene_lib  # noqa: E402
 from ptdm_jax import train  # noqa: E402
 
 root = sys.argv[1]
@@ -80,4 +83,14 @@ out["engine_ids"] = {str(n): sorted(str(i) for i in shard.problem_id) for n, sha
 if len(shards[4]) == len(shards[1]) and len(shards[1]):
   out["engine_path_mean_abs_diff"] = float(np.mean(np.abs(shards[4].path - shards[1].path)))
   out["engine_duration_max_rel_diff"] = float(np.max(np.abs(shards[4].duration / shards[1].duration - 1)))
+
+# Batch planning over devices: 3 of the engine's problems, split over 4 devices (padded by one) and on 1.
+kept = shards[1]
+scenes = [scene_lib.index_scene(kept.scenes, i) for i in range(3)]
+plans = {n: planner_lib.Planner(planner_lib.ClassicalMethod(engine_config.classical), devices=n).plan(
+    scenes, kept.start[:3], kept.goal[:3]) for n in (4, 1)}
+out["plan_devices"] = {str(n): sorted({o.info["devices"] for o in p}) for n, p in plans.items()}
+out["plan_success"] = {str(n): [o.success for o in p] for n, p in plans.items()}
+out["plan_duration_max_rel_diff"] = max(abs(a.duration_s / b.duration_s - 1) for a, b in zip(plans[4], plans[1])
+                                        if a.success and b.success)
 print(json.dumps(out))
