@@ -16,10 +16,18 @@ from envgen import families
 from ptdm_jax import benchmarking, robot, sdf, validate
 
 
+def scenes_only(keys, config):
+  return jax.vmap(families.generate, (0, None))(keys, config)
+
+
+def grids_only(scenes):
+  return jax.vmap(sdf.build_sdf_grid)(scenes).values, jax.vmap(sdf.build_base_grid)(scenes).values
+
+
 def scenes_with_grids(keys, config):
   """Scenes of one family with their 3-D and planar distance grids, for a batch of keys."""
-  scenes = jax.vmap(families.generate, (0, None))(keys, config)
-  return scenes, jax.vmap(sdf.build_sdf_grid)(scenes).values, jax.vmap(sdf.build_base_grid)(scenes).values
+  scenes = scenes_only(keys, config)
+  return scenes, *grids_only(scenes)
 
 
 def main(argv=None) -> int:
@@ -35,13 +43,19 @@ def main(argv=None) -> int:
   result = {"seed": args.seed, "scene_batch": args.scene_batch, "fk_batch": args.fk_batch,
             "referee_states": args.referee_states, "scenes_with_grids_per_s": {}}
 
-  fn = jax.jit(scenes_with_grids)
+  # The two stages apart as well, to say which one limits the figure.
+  result["scenes_only_per_s"], result["grids_only_per_s"] = {}, {}
+  both, generate, grids = jax.jit(scenes_with_grids), jax.jit(scenes_only), jax.jit(grids_only)
   for name in args.families.split(","):
     config = families.family_config(name)
     keys = jax.random.split(jax.random.key(args.seed), args.scene_batch)
-    seconds = benchmarking.median_seconds(lambda: fn(keys, config), repeats=args.repeats)
-    result["scenes_with_grids_per_s"][name] = args.scene_batch / seconds
-    print(f"{name}: {args.scene_batch / seconds:,.0f} scenes + SDF grids / s", file=sys.stderr)
+    scenes = generate(keys, config)
+    for key, fn in (("scenes_with_grids_per_s", lambda: both(keys, config)),
+                    ("scenes_only_per_s", lambda: generate(keys, config)), ("grids_only_per_s", lambda: grids(scenes))):
+      result[key][name] = args.scene_batch / benchmarking.median_seconds(fn, repeats=args.repeats)
+    print(f"{name}: {result['scenes_with_grids_per_s'][name]:,.0f} scenes + SDF grids / s (scenes alone "
+          f"{result['scenes_only_per_s'][name]:,.0f} / s, grids alone {result['grids_only_per_s'][name]:,.0f} / s)",
+          file=sys.stderr)
 
   states = robot.random_states(jax.random.key(args.seed), args.fk_batch)
   fk = jax.jit(jax.vmap(robot.sphere_centres))
