@@ -43,11 +43,14 @@ class EngineConfig:
   batch: int = 64  # scenes (one problem each) per chunk
   check_dt: float = 0.02  # referee sampling step (s)
   max_duration: float = 30.0  # longer trajectories are rejected (s)
-  # MJX re-checks the states whose exact clearance to the scene or to the chassis keep-out is below this band
-  # (m), plus every audit_every-th state of each trajectory whatever its clearance; None: every state. The
-  # referee agrees with the exact SDF on >= 99.5 % of states more than 1 cm from contact (test_validate.py),
-  # so far from contact it mostly repeats the exact check; the audit keeps an independent sample there.
+  # MJX re-checks the states whose exact clearance to the scene or to the chassis keep-out is below
+  # referee_band (m), those whose closest sphere pair is within referee_self_band (some pairs sit 3.5 mm apart
+  # in every posture, so the pairs get a band of their own), and every audit_every-th state of each trajectory
+  # whatever its clearance; referee_band None: every state. The referee agrees with the exact SDF on >= 99.5 %
+  # of states more than 1 cm from contact (test_validate.py), so far from contact it mostly repeats the exact
+  # check; the audit keeps an independent sample there.
   referee_band: float | None = 0.03
+  referee_self_band: float = 0.001
   audit_every: int = 8
   classical: classical.ClassicalConfig = classical.ClassicalConfig()
 
@@ -71,15 +74,33 @@ def _chunk_on_device(scene_keys: jax.Array, problem_keys: jax.Array, family_conf
   trajectories = jax.vmap(trajopt.best_trajectory)(out.result, out.candidates, problems)
   dense = jax.vmap(traj_lib.states_at_steps, (0, None, None))(trajectories, config.check_dt, config.check_steps)
   paths = jax.vmap(traj_lib.resample_by_arc_length, (0, None))(dense, PATH_POINTS)
-  def nearest(scene, state):
-    # Where the referee's stand-in geometry can disagree with the exact one. Sphere pairs are exact spheres
-    # in both (and some pairs are 3 mm apart in every posture, so a band on them would select every state).
-    c = clearance.state_clearances(scene, state)
-    return jnp.minimum(jnp.minimum(c.base, c.arm), c.chassis)
-  clearances = jax.vmap(jax.vmap(nearest, (None, 0)))(scenes, dense)
+  clearances = None
+  if config.referee_band is not None:
+    def nearest(scene, state):  # (scene and chassis keep-out, sphere pairs)
+      c = clearance.state_clearances(scene, state)
+      return jnp.stack([jnp.minimum(jnp.minimum(c.base, c.arm), c.chassis), c.self])
+    clearances = jax.vmap(jax.vmap(nearest, (None, 0)))(scenes, dense)  # (S, T, 2)
   return dict(scenes=scenes, starts=starts, goals=goals, problem_ok=ok, route_ok=jnp.any(out.routes.valid, -1),
               solved=out.result.success, duration=trajectories.duration, dense=dense, paths=paths,
               clearances=clearances)
+
+
+def referee_mask(durations: np.ndarray, clearances: np.ndarray | None, config: EngineConfig
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+  """Which dense states of S trajectories the referee checks (host side).
+
+  durations: (S,) s; clearances: (S, check_steps + 1, 2) exact (scene/chassis, sphere-pair) clearances of the
+  dense states, or None with `config.referee_band` None. Returns boolean (S, check_steps + 1) arrays:
+  in_trajectory (up to each one's end; later states repeat the final one), checked, and beyond_band (the
+  states the triage trusts to the exact check, except on audit steps).
+  """
+  ends = np.minimum(traj_lib.steps_to_end(durations, config.check_dt), config.check_steps)
+  steps = np.arange(config.check_steps + 1)[None, :]
+  in_trajectory = steps <= ends[:, None]
+  if config.referee_band is None:
+    return in_trajectory, in_trajectory, np.zeros_like(in_trajectory)
+  beyond_band = (clearances[..., 0] >= config.referee_band) & (clearances[..., 1] >= config.referee_self_band)
+  return in_trajectory, in_trajectory & (~beyond_band | (steps % config.audit_every == 0)), beyond_band
 
 
 class Engine:
@@ -93,6 +114,8 @@ class Engine:
     self.seed = seed
     # The chunk's batch is split over this host's devices; the compiler partitions the whole pipeline.
     devices = np.asarray(jax.local_devices()[:num_devices or jax.local_device_count()])
+    if config.audit_every < 1:
+      raise ValueError(f"audit_every: expected >= 1, got {config.audit_every}")
     if config.batch % devices.size:
       raise ValueError(f"batch: {config.batch} is not divisible by the {devices.size} devices")
     self._keys_sharding = jax.sharding.NamedSharding(jax.sharding.Mesh(devices, ("data",)),
@@ -121,15 +144,8 @@ class Engine:
       keep = np.nonzero(ok)[0]
       scenes = jax.tree.map(lambda x: x[keep], out["scenes"])
       referee = validate.make_referee(tuple(out["scenes"].capacity))
-      # States past a trajectory's end repeat its final state: only those up to there count.
-      ends = np.minimum(traj_lib.steps_to_end(out["duration"][keep], self.config.check_dt), self.config.check_steps)
-      steps = np.arange(self.config.check_steps + 1)[None, :]
-      in_trajectory = steps <= ends[:, None]
-      where = in_trajectory
-      beyond_band = np.zeros_like(in_trajectory)
-      if self.config.referee_band is not None:
-        beyond_band = out["clearances"][keep] >= self.config.referee_band
-        where = in_trajectory & (~beyond_band | (steps % self.config.audit_every == 0))
+      in_trajectory, where, beyond_band = referee_mask(
+          out["duration"][keep], None if out["clearances"] is None else out["clearances"][keep], self.config)
       scene_hit, self_hit = referee.check(scenes, out["dense"][keep], check_limits=False, where=where)
       hit = np.asarray(scene_hit) | np.asarray(self_hit)
       self.referee_states.update(in_trajectories=int(in_trajectory.sum()), checked=int(where.sum()),
@@ -157,7 +173,11 @@ class Engine:
     """
     os.makedirs(out_dir, exist_ok=True)
     meta_path = os.path.join(out_dir, "engine.json")
-    meta = {"family": self.family, "seed": self.seed, "batch": self.config.batch, "check_dt": self.config.check_dt}
+    # Folders written before the referee triage read back as None: every state checked.
+    triage = (None if self.config.referee_band is None else
+              [self.config.referee_band, self.config.referee_self_band, self.config.audit_every])
+    meta = {"family": self.family, "seed": self.seed, "batch": self.config.batch, "check_dt": self.config.check_dt,
+            "referee_triage": triage}
     if os.path.exists(meta_path):
       with open(meta_path) as f:
         previous = json.load(f)
@@ -206,7 +226,8 @@ class Engine:
                "batch": self.config.batch,
                "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
                "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},
-               "referee_band": self.config.referee_band, "audit_every": self.config.audit_every,
+               "referee_band": self.config.referee_band, "referee_self_band": self.config.referee_self_band,
+               "audit_every": self.config.audit_every,
                "referee_states": dict(self.referee_states), "device": benchmarking.device_name(),
                "devices": int(self._keys_sharding.mesh.devices.size)}
     if num_workers == 1:
@@ -225,6 +246,8 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--num-workers", type=int, default=None, help="workers sharing --out (default: JAX processes)")
   parser.add_argument("--distributed", action="store_true", help="jax.distributed.initialize() first (multi-host)")
   parser.add_argument("--index-only", action="store_true", help="only write the merged index.json of --out")
+  parser.add_argument("--referee-band", type=float, default=EngineConfig.referee_band,
+                      help="MJX checks states within this exact clearance (m) plus an audit sample; <= 0: every state")
   parser.add_argument("--max-seconds", type=float, default=None,
                       help="stop after the chunk that ends past this many seconds (time-boxed run)")
   parser.add_argument("--summary", default=None, help="also write the run's summary JSON to this file")
@@ -237,7 +260,8 @@ def main(argv: list[str] | None = None) -> int:
   worker = jax.process_index() if args.worker is None else args.worker
   num_workers = jax.process_count() if args.num_workers is None else args.num_workers
   try:
-    engine = Engine(args.config, EngineConfig(batch=args.batch), seed=args.seed)
+    band = args.referee_band if args.referee_band > 0 else None
+    engine = Engine(args.config, EngineConfig(batch=args.batch, referee_band=band), seed=args.seed)
   except ValueError as err:
     parser.error(str(err))
   print(f"family {args.config}, {jax.local_device_count()} x {jax.devices()[0].device_kind}, batch {args.batch}, "

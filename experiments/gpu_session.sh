@@ -47,7 +47,7 @@ pack() {
 for step in "$@"; do
   case $step in
     # the module's default scene batch asks ~99 GiB for the grids at once on GPU (session 6, H200)
-    foundation) run "${FOUNDATION_TIMEOUT:-240}" python3 -m experiments.bench_foundation \
+    foundation) run "${FOUNDATION_TIMEOUT:-300}" python3 -m experiments.bench_foundation \
                   ${FOUNDATION_ARGS:---scene-batch 256 --referee-states 4096 --repeats 3} ;;
     network) run "${NETWORK_TIMEOUT:-240}" python3 -m experiments.bench_network ;;
     classical) run "${CLASSICAL_TIMEOUT:-400}" python3 -m experiments.bench_classical --num "${CLASSICAL_NUM:-200}" \
@@ -56,7 +56,7 @@ for step in "$@"; do
     # the batch: at 512 beside the other two it ran out of the H100's memory (session 8)
     data) names=()
           for f in ${families//,/ }; do
-            batch=${ENGINE_BATCH:-512}; [ "$f" = indoor ] && batch=$(( batch / 2 ))
+            batch=${ENGINE_BATCH:-512}; [ "$f" = indoor ] && [ "$batch" -ge 2 ] && batch=$(( batch / 2 ))
             spawn "data_$f" "$(( ${DATA_SECONDS:-60} + 200 ))" python3 -m envgen.generate --config="$f" \
               --num 10000000 --out "/tmp/data_$f" --batch "$batch" --max-seconds "${DATA_SECONDS:-60}" \
               --summary "results/engine_${f}_gpu.json"

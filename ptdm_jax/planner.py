@@ -80,7 +80,8 @@ class Method:
     raise NotImplementedError
 
   def replicate(self, sharding: jax.sharding.Sharding) -> None:
-    """Puts the method's own arrays (a network's weights) on every device of a batch split over several."""
+    """Keeps a copy of the method's own arrays (a network's weights) on every device of `sharding`, for
+    batches split over those devices."""
 
 
 class ClassicalMethod(Method):
@@ -160,10 +161,11 @@ class LearnedMethod(Method):
     return trajopt.optimize(problem, params, candidates, self.config), candidates
 
   def solve(self, problems):
-    return self._solve(self.model, problems, self.key)
+    split = len(problems.start.sharding.device_set) > 1
+    return self._solve(self._replicated if split else self.model, problems, self.key)
 
   def replicate(self, sharding):
-    self.model = jax.device_put(self.model, sharding)
+    self._replicated = jax.device_put(self.model, sharding)
 
   def sample_paths(self, problems: trajopt.PlanningProblem, num_samples: int) -> jax.Array:
     """(B, num_samples, 64, 10) the raw network paths of a batch of problems (before any optimisation)."""
@@ -195,9 +197,10 @@ def make_method(name: str, **kwargs) -> Method:
 class Planner:
   """Plans batches of problems with one method; compiled once per (capacity bucket, batch size).
 
-  A batch is split over `devices` local devices (default: all): the problems are placed along a 1-D mesh
-  and the compiler partitions the method's vmapped solve; a batch that does not divide evenly is padded
-  with copies of its last problem, which are dropped from the outputs.
+  A batch of at least `devices` problems (default: all local devices) is split over them: the problems are
+  placed along a 1-D mesh and the compiler partitions the method's vmapped solve; a batch that does not
+  divide evenly is padded with copies of its last problem, dropped from the outputs. Smaller batches (a
+  single query, as T.P. is timed) run on one device.
   """
 
   def __init__(self, method: str | Method = "classical", dt: float = DT, confirm: str = "exact",
@@ -262,10 +265,11 @@ class Planner:
     starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
     batch = scene_lib.pad_and_stack(scenes)
-    # Pad to a multiple of the devices with copies of the last problem.
-    padded = -n % self._split.mesh.size
-    repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], padded, 0)])
-    inputs = jax.device_put(jax.tree.map(repeat_last, (batch, starts, goals)), self._split)
+    inputs = (batch, starts, goals)
+    devices = self._split.mesh.size if n >= self._split.mesh.size else 1
+    if devices > 1:  # padded to a multiple of the devices with copies of the last problem
+      repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], -n % devices, 0)])
+      inputs = jax.device_put(jax.tree.map(repeat_last, inputs), self._split)
     problems = jax.block_until_ready(self._prepare(*inputs))
 
     if isinstance(self.method, OmplMethod):
@@ -273,7 +277,8 @@ class Planner:
               for i in range(n)]
     begin = time.perf_counter()
     result, candidates = self.method.solve(problems)
-    trajectories = jax.block_until_ready(self._best(result, candidates, problems))
+    # On the host, so that the per-problem work below runs once, not on every device of a split batch.
+    trajectories = jax.device_get(self._best(result, candidates, problems))
     solve_time = time.perf_counter() - begin
 
     outputs = []
@@ -285,7 +290,7 @@ class Planner:
       verdict, reason = bool(success[i]), None if success[i] else "no candidate passed the optimiser's acceptance test"
       expert = self.method.name
       if not verdict and self.fallback:
-        solved, fallback_traj = self._ompl_plan(jax.tree.map(lambda x: x[i], problems))
+        solved, fallback_traj = self._ompl_plan(jax.device_get(jax.tree.map(lambda x: x[i], problems)))
         if solved:
           traj, verdict, reason, expert = fallback_traj, True, None, "ompl"
           states = traj_lib.states_every(traj, self.dt)
@@ -299,7 +304,7 @@ class Planner:
           duration_s=float(traj.duration) if states is not None else None,
           dt=self.dt, states=states if verdict else None,
           info={"iterations": int(np.asarray(result.iterations)[i]), "expert": expert,
-                "devices": len(result.success.sharding.device_set)}
+                "devices": devices}
           | ({} if verdict else {"failure": reason})))
     return outputs
 

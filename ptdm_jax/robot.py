@@ -105,17 +105,18 @@ def _turn(columns: tuple[jax.Array, jax.Array, jax.Array], axis: str, angle: jax
   x, y, z = columns
   if axis == "z":
     return (c * x + s * y, c * y - s * x, z)
-  return (c * x - s * z, y, s * x + c * z)
+  if axis == "y":
+    return (c * x - s * z, y, s * x + c * z)
+  raise ValueError(f"joint axis: expected 'z' or 'y', got {axis!r}")
 
 
 def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints:
   """Collision-sphere centres, joint origins and mount position of one state `[x, y, theta, q1..q7]`."""
   x, y, theta, q = state[0], state[1], state[2], state[3:]
   c, s = jnp.cos(theta), jnp.sin(theta)
-  mx, my, mz = robot.mount_offset
-  mount_position = jnp.stack([x + c * mx - s * my, y + s * mx + c * my,
-                              jnp.full_like(x, robot.chassis_size[2] + mz)])
   zero, one = jnp.zeros_like(x), jnp.ones_like(x)
+  mx, my, mz = robot.mount_offset
+  mount_position = jnp.stack([x + c * mx - s * my, y + s * mx + c * my, zero + (robot.chassis_size[2] + mz)])
   yaw = theta + robot.mount_yaw
   columns = (jnp.stack([jnp.cos(yaw), jnp.sin(yaw), zero]), jnp.stack([-jnp.sin(yaw), jnp.cos(yaw), zero]),
              jnp.stack([zero, zero, one]))

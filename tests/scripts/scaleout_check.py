@@ -84,13 +84,15 @@ if len(shards[4]) == len(shards[1]) and len(shards[1]):
   out["engine_path_mean_abs_diff"] = float(np.mean(np.abs(shards[4].path - shards[1].path)))
   out["engine_duration_max_rel_diff"] = float(np.max(np.abs(shards[4].duration / shards[1].duration - 1)))
 
-# Batch planning over devices: 3 of the engine's problems, split over 4 devices (padded by one) and on 1.
+# Batch planning over devices: 5 of the engine's problems (repeating some), split over 4 devices (padded to
+# 8) and on 1.
 kept = shards[1]
-scenes = [scene_lib.index_scene(kept.scenes, i) for i in range(3)]
+rows = [i % len(kept) for i in range(5)]
+scenes = [scene_lib.index_scene(kept.scenes, i) for i in rows]
 plans = {n: planner_lib.Planner(planner_lib.ClassicalMethod(engine_config.classical), devices=n).plan(
-    scenes, kept.start[:3], kept.goal[:3]) for n in (4, 1)}
+    scenes, kept.start[rows], kept.goal[rows]) for n in (4, 1)}
 out["plan_devices"] = {str(n): sorted({o.info["devices"] for o in p}) for n, p in plans.items()}
 out["plan_success"] = {str(n): [o.success for o in p] for n, p in plans.items()}
-out["plan_duration_max_rel_diff"] = max(abs(a.duration_s / b.duration_s - 1) for a, b in zip(plans[4], plans[1])
-                                        if a.success and b.success)
+out["plan_duration_max_rel_diff"] = max((abs(a.duration_s / b.duration_s - 1) for a, b in zip(plans[4], plans[1])
+                                        if a.success and b.success), default=float("inf"))
 print(json.dumps(out))

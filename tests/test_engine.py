@@ -1,0 +1,31 @@
+"""The data engine's referee triage: which dense states MJX re-checks (host-side mask, no compilation)."""
+
+import numpy as np
+import pytest
+
+from envgen import generate
+
+
+def test_referee_mask_checks_near_states_audit_steps_and_nothing_past_the_end():
+  config = generate.EngineConfig(check_dt=0.02, max_duration=0.2, referee_band=0.03, referee_self_band=0.001,
+                                 audit_every=4)
+  assert config.check_steps == 10
+  durations = np.array([0.05, 0.1])  # ends at steps 3 and 5 (0.1 / 0.02 is exactly 5 steps)
+  clearances = np.full((2, 11, 2), [0.5, 0.0035])  # far from the scene, the fixed 3.5 mm sphere-pair gap
+  clearances[0, 1, 0] = 0.01  # near the scene
+  clearances[1, 3, 1] = 0.0005  # a sphere pair almost touching
+  clearances[1, 7, 0] = 0.0  # past the end: never checked
+  in_trajectory, checked, beyond = generate.referee_mask(durations, clearances, config)
+  np.testing.assert_array_equal(in_trajectory.sum(axis=1), [4, 6])
+  assert [np.nonzero(row)[0].tolist() for row in checked] == [[0, 1], [0, 3, 4]]
+  assert not beyond[0, 1] and not beyond[1, 3] and beyond[0, 2]
+  # Without a band every state of every trajectory is checked, and only those.
+  full = generate.EngineConfig(check_dt=0.02, max_duration=0.2, referee_band=None)
+  in_trajectory, checked, beyond = generate.referee_mask(durations, None, full)
+  np.testing.assert_array_equal(checked, in_trajectory)
+  assert not beyond.any()
+
+
+def test_engine_rejects_a_zero_audit_step():
+  with pytest.raises(ValueError, match="audit_every"):
+    generate.Engine("cuboids", generate.EngineConfig(batch=4, audit_every=0))
