@@ -11,6 +11,7 @@
 #               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
 #               brought back as assets/checkpoints/<that name>
 #   benchmark   experiments.benchmark (BENCH_ARGS) on the models in /tmp/models
+# Run `data train` in one call: the machine can be taken back between calls (session 8), and /tmp with it.
 # Logs go to $OUT/session.log; results/, the logs and the exported models come back as two tarballs,
 # rebuilt after every step so that a step cut off by the time limit loses nothing before it.
 set -u
