@@ -55,6 +55,11 @@ class EngineConfig:
   classical: classical.ClassicalConfig = classical.ClassicalConfig()
 
   @property
+  def triage(self) -> list | None:
+    """The referee triage settings [band, self band, audit step], or None for the full check."""
+    return None if self.referee_band is None else [self.referee_band, self.referee_self_band, self.audit_every]
+
+  @property
   def check_steps(self) -> int:
     return int(np.ceil(self.max_duration / self.check_dt))
 
@@ -174,10 +179,8 @@ class Engine:
     os.makedirs(out_dir, exist_ok=True)
     meta_path = os.path.join(out_dir, "engine.json")
     # Folders written before the referee triage read back as None: every state checked.
-    triage = (None if self.config.referee_band is None else
-              [self.config.referee_band, self.config.referee_self_band, self.config.audit_every])
     meta = {"family": self.family, "seed": self.seed, "batch": self.config.batch, "check_dt": self.config.check_dt,
-            "referee_triage": triage}
+            "referee_triage": self.config.triage}
     if os.path.exists(meta_path):
       with open(meta_path) as f:
         previous = json.load(f)
@@ -226,9 +229,7 @@ class Engine:
                "batch": self.config.batch,
                "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
                "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},
-               "referee_band": self.config.referee_band, "referee_self_band": self.config.referee_self_band,
-               "audit_every": self.config.audit_every,
-               "referee_states": dict(self.referee_states), "device": benchmarking.device_name(),
+               "referee_triage": self.config.triage, "referee_states": dict(self.referee_states), "device": benchmarking.device_name(),
                "devices": int(self._keys_sharding.mesh.devices.size)}
     if num_workers == 1:
       data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})

@@ -282,7 +282,7 @@ class Planner:
     solve_time = time.perf_counter() - begin
 
     outputs = []
-    success = np.asarray(result.success)
+    success, iterations = np.asarray(result.success), np.asarray(result.iterations)
     for i in range(n):
       begin = time.perf_counter()
       traj = jax.tree.map(lambda x: x[i], trajectories)
@@ -303,7 +303,7 @@ class Planner:
           plan_time_ms=1e3 * (solve_time / n + confirm_time),
           duration_s=float(traj.duration) if states is not None else None,
           dt=self.dt, states=states if verdict else None,
-          info={"iterations": int(np.asarray(result.iterations)[i]), "expert": expert,
+          info={"iterations": int(iterations[i]), "expert": expert,
                 "devices": devices}
           | ({} if verdict else {"failure": reason})))
     return outputs

@@ -117,9 +117,8 @@ def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints
   zero, one = jnp.zeros_like(x), jnp.ones_like(x)
   mx, my, mz = robot.mount_offset
   mount_position = jnp.stack([x + c * mx - s * my, y + s * mx + c * my, zero + (robot.chassis_size[2] + mz)])
-  yaw = theta + robot.mount_yaw
-  columns = (jnp.stack([jnp.cos(yaw), jnp.sin(yaw), zero]), jnp.stack([-jnp.sin(yaw), jnp.cos(yaw), zero]),
-             jnp.stack([zero, zero, one]))
+  cy, sy = jnp.cos(theta + robot.mount_yaw), jnp.sin(theta + robot.mount_yaw)
+  columns = (jnp.stack([cy, sy, zero]), jnp.stack([-sy, cy, zero]), jnp.stack([zero, zero, one]))
   position = mount_position
   segment_starts, segment_axes = [], []
   for i, length in enumerate(robot.segment_lengths):
