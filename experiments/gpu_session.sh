@@ -23,7 +23,7 @@ log="$out/session.log"
 families=${FAMILIES:-cuboids,mixed,indoor}
 python3 -c "import jax, mujoco, mujoco.mjx, trimesh, ml_collections; print(jax.__version__, mujoco.__version__, jax.devices())" 2>&1 | tee -a "$log"
 filtered() {  # progress bars become lines, warp import noise dropped
-  tr '\r' '\n' | grep --line-buffered -v -i warp | grep --line-buffered -v '^\s*$'
+  stdbuf -oL tr '\r' '\n' | grep --line-buffered -v -i warp | grep --line-buffered -v '^\s*$'
 }
 run() {  # run TIMEOUT CMD...
   local limit=$1; shift

@@ -16,7 +16,6 @@ from ptdm_jax import scene as scene_lib
 
 DEFAULT_SHAPE = (100, 100, 16)
 DEFAULT_RESOLUTION = 0.1
-GRID_SLICE = 10_000  # points evaluated together while building a 3-D grid
 _CORNERS = {d: np.array([[(c >> k) & 1 for k in range(d)] for c in range(2**d)]) for d in (2, 3)}
 
 
@@ -37,12 +36,49 @@ def cell_centres(bounds_min: jax.Array, shape: tuple[int, ...], resolution: floa
 
 def build_sdf_grid(scene: scene_lib.Scene, shape: tuple[int, int, int] = DEFAULT_SHAPE,
                    resolution: float = DEFAULT_RESOLUTION) -> SdfGrid:
-  """Samples the scene's exact 3-D SDF at the cell centres of a grid starting at the room's lower corner."""
-  points = cell_centres(scene.bounds_min, shape, resolution).reshape(-1, 3)
-  # In slices of points: all at once held ~230 MB per scene of per-primitive temporaries (1 GiB-scale
-  # per batch of a few scenes), which capped the data engine's batch on the GPU.
-  values = jax.lax.map(lambda p: scene_lib.scene_sdf(scene, p), points, batch_size=GRID_SLICE).reshape(shape)
+  """Samples the scene's exact 3-D SDF at the cell centres of a grid starting at the room's lower corner.
+
+  Each primitive's distance is split into a part per column of cells (x, y) and a part per layer (z), combined
+  per cell in a few operations: boxes are upright, and a cylinder's axial offset is a column term plus a layer
+  term. Same values as `scene.scene_sdf` at every centre, about 4x fewer operations than evaluating it there.
+  """
+  xy = cell_centres(scene.bounds_min[:2], shape[:2], resolution).reshape(-1, 2)  # (C, 2) column centres
+  heights = scene.bounds_min[2] + (jnp.arange(shape[2]) + 0.5) * resolution  # (L,) layer centres
+  columns = _column_terms(scene, xy)
+  # One layer at a time: the temporaries are (C, primitives) per scene, not (C, L, primitives).
+  layers = jax.lax.map(lambda z: _layer_distances(scene, columns, z), heights)  # (L, C)
+  values = layers.T.reshape(shape)
   return SdfGrid(values, scene.bounds_min + 0.5 * resolution, jnp.asarray(resolution, values.dtype))
+
+
+def _column_terms(scene: scene_lib.Scene, xy: jax.Array) -> dict[str, jax.Array]:
+  """The parts of every primitive's distance that depend on the column (x, y) only, each (C, slots)."""
+  c, s = jnp.cos(scene.box_yaw), jnp.sin(scene.box_yaw)
+  dx, dy = xy[:, None, 0] - scene.box_center[:, 0], xy[:, None, 1] - scene.box_center[:, 1]
+  qx = jnp.abs(c * dx + s * dy) - 0.5 * scene.box_size[:, 0]  # box frame: the yaw undone
+  qy = jnp.abs(-s * dx + c * dy) - 0.5 * scene.box_size[:, 1]
+  sphere_sq = jnp.sum((xy[:, None] - scene.sphere_center[:, :2])**2, axis=-1)
+  cyl_d = xy[:, None] - scene.cylinder_center[:, :2]  # (C, NC, 2)
+  return {"box_out_sq": jnp.maximum(qx, 0.0)**2 + jnp.maximum(qy, 0.0)**2, "box_max": jnp.maximum(qx, qy),
+          "sphere_sq": sphere_sq, "cyl_d": cyl_d,
+          "cyl_along": jnp.sum(cyl_d * scene.cylinder_axis[:, :2], axis=-1)}
+
+
+def _layer_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: jax.Array) -> jax.Array:
+  """(C,) exact scene distances at height `z` of every column, from the column terms."""
+  qz = jnp.abs(z - scene.box_center[:, 2]) - 0.5 * scene.box_size[:, 2]
+  d_box = jnp.sqrt(columns["box_out_sq"] + jnp.maximum(qz, 0.0)**2) + jnp.minimum(
+      jnp.maximum(columns["box_max"], qz), 0.0)
+  d_sphere = jnp.sqrt(columns["sphere_sq"] + (z - scene.sphere_center[:, 2])**2) - scene.sphere_radius
+  dz = z - scene.cylinder_center[:, 2]
+  along = columns["cyl_along"] + dz * scene.cylinder_axis[:, 2]
+  radial_xy = columns["cyl_d"] - along[..., None] * scene.cylinder_axis[:, :2]
+  radial = jnp.sqrt(jnp.sum(radial_xy**2, axis=-1) + (dz - along * scene.cylinder_axis[:, 2])**2)
+  qr, qa = radial - scene.cylinder_radius, jnp.abs(along) - 0.5 * scene.cylinder_height
+  d_cyl = (jnp.sqrt(jnp.maximum(qr, 0.0)**2 + jnp.maximum(qa, 0.0)**2) + jnp.minimum(jnp.maximum(qr, qa), 0.0))
+  nearest = [jnp.min(jnp.where(mask, d, scene_lib.FAR), axis=-1, initial=scene_lib.FAR)
+             for d, mask in ((d_box, scene.box_mask), (d_sphere, scene.sphere_mask), (d_cyl, scene.cylinder_mask))]
+  return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2])
 
 
 def build_base_grid(scene: scene_lib.Scene, shape: tuple[int, int] = DEFAULT_SHAPE[:2],

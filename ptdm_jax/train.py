@@ -403,7 +403,6 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
       f.write(json.dumps(row) + "\n")
     return row
 
-  run_start = time.perf_counter()
   bar = tqdm(range(start_step, config.train.num_steps), initial=start_step, total=config.train.num_steps,
              unit="step", disable=not progress, file=sys.stderr)
   for step in bar:
@@ -421,7 +420,10 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
         rate = (timed_steps - 1) * config.train.batch_size / (time.perf_counter() - timer_start)
       bar.set_postfix(loss=f"{row['loss']:.4f}", samples_per_s=f"{rate:.0f}" if rate else "-")
     previous = metrics
-    out_of_time = config.train.max_seconds and time.perf_counter() - run_start > config.train.max_seconds
+    # The clock starts once the compiling steps are done: a cold GPU compile took ~150 s (session 9), which
+    # would otherwise use up a short time box before the first update.
+    out_of_time = (config.train.max_seconds and timer_start is not None
+                   and time.perf_counter() - timer_start > config.train.max_seconds)
     if (step + 1) % config.train.checkpoint_every == 0 or step + 1 == config.train.num_steps or out_of_time:
       manager.save(step + 1, args=ocp.args.StandardSave(state))
     if out_of_time:

@@ -90,3 +90,14 @@ def test_batched_grids_match_single():
   single = sdf.build_sdf_grid(scene_lib.index_scene(scenes, 1))
   np.testing.assert_allclose(batched.values[1], single.values, atol=1e-6)
   assert not np.allclose(batched.values[0], batched.values[1])
+
+
+def test_grid_values_are_the_exact_sdf_at_cell_centres():
+  # The grid combines column and layer terms per primitive; the exact SDF is evaluated point by point.
+  scene = _scene().replace(cylinder_axis=jnp.array([[0.6, 0.0, 0.8], [0.0, 0.0, 1.0]]))  # a tilted cylinder
+  shape, resolution = (20, 20, 8), 0.5
+  grid = sdf.build_sdf_grid(scene, shape, resolution)
+  centres = sdf.cell_centres(scene.bounds_min, shape, resolution).reshape(-1, 3)
+  exact = jax.vmap(scene_lib.scene_sdf, (None, 0))(scene, centres).reshape(shape)
+  np.testing.assert_allclose(grid.values, exact, atol=2e-6)
+  np.testing.assert_allclose(grid.origin, np.asarray(scene.bounds_min) + 0.25)
