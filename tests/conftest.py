@@ -1,5 +1,6 @@
 """Test-session settings: a persistent compilation cache, so identical programs compiled by different
-tests (or different jit wrappers of the same function) are compiled once per CI run."""
+tests (or different jit wrappers of the same function) are compiled once per CI run, and the grouping of
+tests over pytest-xdist's workers."""
 
 import os
 import tempfile
@@ -13,6 +14,17 @@ jax.config.update("jax_compilation_cache_dir",
                   os.environ.get("PTDM_JAX_CACHE", os.path.join(tempfile.gettempdir(), "ptdm_jax_test_cache")))
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
+# The test files that use the session's smoke models: one worker runs them all, so the models are trained once.
+SMOKE_MODEL_USERS = ("test_learned", "test_planner_learned")
+
+
+def pytest_collection_modifyitems(items):
+  """Under `--dist loadgroup`, a file's tests run in one worker (its module fixtures are built once)."""
+  for item in items:
+    name = item.module.__name__.rpartition(".")[2]
+    item.add_marker(pytest.mark.xdist_group("smoke_models" if name in SMOKE_MODEL_USERS else name))
 
 
 @pytest.fixture(scope="session")

@@ -27,6 +27,6 @@ def test_four_devices_match_one_and_checkpoints_cross_meshes(tmp_path):
   # amplifies over hundreds of steps (as between a batched and a single solve).
   assert out["engine_ids"]["4"] == out["engine_ids"]["1"] and out["engine_ids"]["1"], out["engine_ids"]
   assert out["engine_path_mean_abs_diff"] < 0.05 and out["engine_duration_max_rel_diff"] < 0.05, out
-  assert out["plan_devices"] == {"4": [4], "1": [1]}
-  assert out["plan_success"]["4"] == out["plan_success"]["1"] and any(out["plan_success"]["1"]), out["plan_success"]
+  assert out["plan_devices"] == [4]
+  assert all(out["plan_success"]), out["plan_success"]  # the engine kept (solved) every one of these problems
   assert out["plan_duration_max_rel_diff"] < 0.05, out

@@ -133,10 +133,11 @@ def test_cost_gradients():
   path = jnp.linspace(problem.start, problem.goal, 64)
   params, candidate = trajopt.initial_guess(path, problem, trajopt.TrajOptConfig())
   f = lambda p: trajopt.objective(p, jnp.zeros(2), 1e3, candidate, problem, trajopt.TrajOptConfig())
-  grad = jax.grad(f)(params)
+  grad = jax.jit(jax.grad(f))(params)
   assert all(np.all(np.isfinite(g)) for g in jax.tree.leaves(grad))  # this seed drives through the box
-  # Smooth region (away from the grid's kinks): the cost is differentiable in the duration.
-  g = lambda log_t: f(params.replace(log_duration=log_t))
+  # Smooth region (away from the grid's kinks): the cost is differentiable in the duration. Compiled: run
+  # op by op, check_grads's evaluations took ~45 s on CI's CPU.
+  g = jax.jit(lambda log_t: f(params.replace(log_duration=log_t)))
   check_grads(g, (params.log_duration,), order=1, modes=["rev"], atol=0.05, rtol=0.05, eps=1e-3)
 
 

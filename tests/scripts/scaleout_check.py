@@ -3,7 +3,7 @@
 Checks, printing one JSON line: a train step on 4 devices equals 1 device at the same global batch (and
 the batch is split 4 ways); a checkpoint saved under 4 devices restores under 1, and back; the data engine
 on 4 devices keeps the same valid samples as on 1 (a small classical config keeps it quick); a planner batch
-split over 4 devices plans as on 1.
+split over 4 devices plans as the 1-device engine did.
 """
 
 import json
@@ -85,14 +85,14 @@ if len(shards[4]) == len(shards[1]) and len(shards[1]):
   out["engine_duration_max_rel_diff"] = float(np.max(np.abs(shards[4].duration / shards[1].duration - 1)))
 
 # Batch planning over devices: 5 of the engine's problems (repeating some), split over 4 devices (padded to
-# 8) and on 1.
+# 8), against the 1-device engine's own plans of them (the same classical planner and config).
 kept = shards[1]
 rows = [i % len(kept) for i in range(5)]
 scenes = [scene_lib.index_scene(kept.scenes, i) for i in rows]
-plans = {n: planner_lib.Planner(planner_lib.ClassicalMethod(engine_config.classical), devices=n).plan(
-    scenes, kept.start[rows], kept.goal[rows]) for n in (4, 1)}
-out["plan_devices"] = {str(n): sorted({o.info["devices"] for o in p}) for n, p in plans.items()}
-out["plan_success"] = {str(n): [o.success for o in p] for n, p in plans.items()}
-out["plan_duration_max_rel_diff"] = max((abs(a.duration_s / b.duration_s - 1) for a, b in zip(plans[4], plans[1])
-                                        if a.success and b.success), default=float("inf"))
+plans = planner_lib.Planner(planner_lib.ClassicalMethod(engine_config.classical), devices=4).plan(
+    scenes, kept.start[rows], kept.goal[rows])
+out["plan_devices"] = sorted({o.info["devices"] for o in plans})
+out["plan_success"] = [o.success for o in plans]
+out["plan_duration_max_rel_diff"] = max((abs(o.duration_s / float(kept.duration[i]) - 1) for o, i in zip(plans, rows)
+                                        if o.success), default=float("inf"))
 print(json.dumps(out))
