@@ -29,6 +29,15 @@ def test_smoke_training_lowers_the_loss_and_resumes(smoke_run):
   assert steps[-1] == 70 and max(steps[:-1]) <= 70
 
 
+def test_time_box_starts_after_the_compiling_steps(smoke_run, tmp_path):
+  # A box shorter than any step still trains past the two compiling steps: counting the compile (~150 s
+  # cold on a GPU in session 9) had stopped a 170 s run after its first step.
+  config = smoke_run[0].copy_and_resolve_references()
+  config.train.num_steps, config.train.max_seconds = 60, 1e-6
+  summary = train.train_and_evaluate(config, str(tmp_path / "run"), progress=False)
+  assert summary["steps"] == 2 and summary["train_samples_per_s"] is None
+
+
 def test_checkpoint_export_and_clear_errors(smoke_run, tmp_path):
   _, workdir, _ = smoke_run
   out = checkpoint.export_model(workdir, str(tmp_path / "model"))
