@@ -270,3 +270,10 @@ def test_check_states_and_benchmark(scene, states, flags):
   np.testing.assert_array_equal(got_scene, flags.scene_collision[:4])
   np.testing.assert_array_equal(got_self, flags.self_collision[:4])
   assert validate.benchmark_referee(64, scene=scene, repeats=1, candidates=CANDIDATES, verbose=False) > 0
+
+
+def test_calls_are_padded_to_few_shapes():
+  # Short calls: a power of two of at least MIN_CHUNK. Long calls: every chunk max_chunk, the last included.
+  assert list(validate._chunks(10, 4096)) == [(0, 10, validate.MIN_CHUNK)]
+  assert list(validate._chunks(100, 4096)) == [(0, 100, 128)]
+  assert list(validate._chunks(9000, 4096)) == [(0, 4096, 4096), (4096, 4096, 4096), (8192, 808, 4096)]
