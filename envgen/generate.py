@@ -146,18 +146,21 @@ class Engine:
       ok &= passed
     started = time.perf_counter()
     if np.any(ok):
-      keep = np.nonzero(ok)[0]
-      scenes = jax.tree.map(lambda x: x[keep], out["scenes"])
+      # The whole chunk goes to the referee, the rejected trajectories masked out (their states replaced by a
+      # kept one's): the shapes then stay the same from chunk to chunk and nothing is compiled again (the
+      # kept subset's size changed every chunk, and with it a dozen small programs).
+      dense = out["dense"].copy()
+      dense[~ok] = dense[np.argmax(ok)]
       referee = validate.make_referee(tuple(out["scenes"].capacity))
-      in_trajectory, where, beyond_band = referee_mask(
-          out["duration"][keep], None if out["clearances"] is None else out["clearances"][keep], self.config)
-      scene_hit, self_hit = referee.check(scenes, out["dense"][keep], check_limits=False, where=where)
+      masks = referee_mask(np.where(ok, out["duration"], 0.0), out["clearances"], self.config)
+      in_trajectory, where, beyond_band = (m & ok[:, None] for m in masks)
+      scene_hit, self_hit = referee.check(out["scenes"], dense, check_limits=False, where=where)
       hit = np.asarray(scene_hit) | np.asarray(self_hit)
       self.referee_states.update(in_trajectories=int(in_trajectory.sum()), checked=int(where.sum()),
                                  flagged_beyond_band=int(np.sum(hit & beyond_band)))
-      clean = ~np.any(hit, axis=1)
-      self.rejects["referee"] += int(np.sum(~clean))
-      ok[keep[~clean]] = False
+      rejected = ok & np.any(hit, axis=1)
+      self.rejects["referee"] += int(np.sum(rejected))
+      ok &= ~rejected
     self.seconds["referee"] += time.perf_counter() - started
     keep = np.nonzero(ok)[0]
     return data_lib.Shard(
