@@ -71,10 +71,12 @@ for step in "$@"; do
               --summary "results/engine_${f}_gpu.json"
             names+=("data_$f"); done
           finish_parallel "${names[@]}" ;;
+    # + 300 s: the time box starts after the compiling steps (~150 s cold on the H200, session 9), then the
+    # held-out evaluation and export
     train) names=()
            for c in ${TRAIN_CONFIGS:-${families//,/ }}; do
              name=${c//:/-}
-             spawn "train_$name" "$(( ${TRAIN_SECONDS:-90} + 200 ))" python3 -m experiments.train --config="$c" \
+             spawn "train_$name" "$(( ${TRAIN_SECONDS:-90} + 300 ))" python3 -m experiments.train --config="$c" \
                --workdir="/tmp/run_$name" --config.data.dir="/tmp/data_${c%%:*}" \
                --config.train.max_seconds="${TRAIN_SECONDS:-90}" --config.train.checkpoint_every=1000000 ${TRAIN_ARGS:-}
              names+=("train_$name"); done
