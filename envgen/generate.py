@@ -146,15 +146,15 @@ class Engine:
       ok &= passed
     started = time.perf_counter()
     if np.any(ok):
-      # The whole chunk goes to the referee, the rejected trajectories masked out (their states replaced by a
-      # kept one's): the shapes then stay the same from chunk to chunk and nothing is compiled again (the
-      # kept subset's size changed every chunk, and with it a dozen small programs).
-      dense = out["dense"].copy()
-      dense[~ok] = dense[np.argmax(ok)]
+      # The whole chunk goes to the referee, the rejected trajectories masked out (their scene and states
+      # replaced by a kept one's): the shapes then stay the same from chunk to chunk and nothing is compiled
+      # again (the kept subset's size changed every chunk, and with it a dozen small programs).
+      rows = np.where(ok, np.arange(ok.size), np.argmax(ok))
+      scenes = jax.tree.map(lambda x: x[rows], out["scenes"])
       referee = validate.make_referee(tuple(out["scenes"].capacity))
       masks = referee_mask(np.where(ok, out["duration"], 0.0), out["clearances"], self.config)
       in_trajectory, where, beyond_band = (m & ok[:, None] for m in masks)
-      scene_hit, self_hit = referee.check(out["scenes"], dense, check_limits=False, where=where)
+      scene_hit, self_hit = referee.check(scenes, out["dense"][rows], check_limits=False, where=where)
       hit = np.asarray(scene_hit) | np.asarray(self_hit)
       self.referee_states.update(in_trajectories=int(in_trajectory.sum()), checked=int(where.sum()),
                                  flagged_beyond_band=int(np.sum(hit & beyond_band)))

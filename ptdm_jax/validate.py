@@ -559,8 +559,8 @@ class Referee:
 def _chunks(n: int, max_chunk: int):
   """(start, size, padded size) of the chunks of n rows: at most max_chunk each, padded so that few shapes
   get compiled. A call of up to max_chunk rows pads to a power of two of at least MIN_CHUNK; a longer one
-  pads its last chunk to max_chunk as well: the data engine's calls vary in length from chunk to chunk, and
-  each new remainder size cost it an MJX compile."""
+  pads its last chunk to max_chunk as well (at most one chunk's extra work): the data engine's calls vary in
+  length, and a remainder in a new power-of-two size cost it an MJX compile."""
   for start in range(0, n, max_chunk):
     size = min(max_chunk, n - start)
     yield start, size, max_chunk if n > max_chunk else max(MIN_CHUNK, 1 << (size - 1).bit_length())

@@ -20,10 +20,16 @@ jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 SMOKE_MODEL_USERS = ("test_learned", "test_planner_learned")
 
 
+def pytest_configure(config):
+  # Registered here as well, so that runs without pytest-xdist know the mark.
+  config.addinivalue_line("markers", "xdist_group(name): tests that pytest-xdist's loadgroup runs in one worker")
+
+
 def pytest_collection_modifyitems(items):
-  """Under `--dist loadgroup`, a file's tests run in one worker (its module fixtures are built once)."""
+  """Under pytest-xdist's `--dist loadgroup` (the README's test command), a file's tests run in one worker, so
+  its module fixtures are built once."""
   for item in items:
-    name = item.module.__name__.rpartition(".")[2]
+    name = item.path.stem
     item.add_marker(pytest.mark.xdist_group("smoke_models" if name in SMOKE_MODEL_USERS else name))
 
 
