@@ -64,6 +64,13 @@ def main(argv=None) -> int:
                                                          repeats=args.repeats)
   print(f"inference: {1e3 * latency:.2f} ms per query at batch 1, {throughput:,.0f} queries/s at batch {args.batch}"
         f" ({args.samples} samples each)", file=sys.stderr)
+  result = {"config": args.config, "d_model": config.model.d_model, "num_points": config.num_points,
+            "samples": args.samples, "latency_ms_batch1": 1e3 * latency, "batch": args.batch,
+            "queries_per_s": throughput, "samples_per_s": throughput * args.samples,
+            "train_batch": args.train_batch, "train_samples_per_s": None, "seed": 0}
+  # Written now and again after training: a time limit during the training part (its cold compile took
+  # over two minutes on a GPU in session 9) then still leaves the inference figures.
+  benchmarking.write_result("network", result)
 
   # Training: a split of the same problems with straight expert paths (shapes are what matter).
   split = train.Split(scenes=scenes, start=starts, goal=goals, target=primitives.standardise(normaliser, shot),
@@ -86,10 +93,7 @@ def main(argv=None) -> int:
 
   train_rate = 5 * args.train_batch / benchmarking.median_seconds(run, repeats=max(2, args.repeats // 2), warmup=0)
   print(f"training: {train_rate:,.0f} samples/s at batch {args.train_batch}", file=sys.stderr)
-  result = {"config": args.config, "d_model": config.model.d_model, "num_points": config.num_points,
-            "samples": args.samples, "latency_ms_batch1": 1e3 * latency, "batch": args.batch,
-            "queries_per_s": throughput, "samples_per_s": throughput * args.samples,
-            "train_batch": args.train_batch, "train_samples_per_s": train_rate, "seed": 0}
+  result["train_samples_per_s"] = train_rate
   print(f"wrote {benchmarking.write_result('network', result)}", file=sys.stderr)
   return 0
 
