@@ -118,8 +118,9 @@ def room_walls(bounds_min=ROOM_MIN, bounds_max=ROOM_MAX, thickness: float = 0.1,
   ]
 
 
-def _masked_min(values: jax.Array, mask: jax.Array) -> jax.Array:
-  return jnp.min(jnp.where(mask, values, FAR), initial=FAR)
+def masked_min(values: jax.Array, mask: jax.Array, axis: int | None = None) -> jax.Array:
+  """Minimum of `values` where `mask` holds (over `axis`, default all); FAR where it holds nowhere."""
+  return jnp.min(jnp.where(mask, values, FAR), axis=axis, initial=FAR)
 
 
 def primitive_distances(scene: Scene, point: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
@@ -168,8 +169,8 @@ def base_sdf(scene: Scene, point_xy: jax.Array, slab_height: float) -> jax.Array
       p, scene.cylinder_center, scene.cylinder_axis, scene.cylinder_radius, scene.cylinder_height))(points)
   d_cyl = jnp.min(d_cyl, axis=0)
 
-  return jnp.minimum(jnp.minimum(_masked_min(d_box, box_in_slab), _masked_min(d_sphere, sphere_in_slab)),
-                     _masked_min(d_cyl, cyl_in_slab))
+  return jnp.minimum(jnp.minimum(masked_min(d_box, box_in_slab), masked_min(d_sphere, sphere_in_slab)),
+                     masked_min(d_cyl, cyl_in_slab))
 
 
 _GROUPS = (("boxes", "box_mask", ("box_center", "box_size", "box_yaw")),

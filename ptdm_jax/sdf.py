@@ -40,7 +40,7 @@ def build_sdf_grid(scene: scene_lib.Scene, shape: tuple[int, int, int] = DEFAULT
 
   Each primitive's distance is split into a part per column of cells (x, y) and a part per layer (z), combined
   per cell in a few operations: boxes are upright, and a cylinder's axial offset is a column term plus a layer
-  term. Same values as `scene.scene_sdf` at every centre, about 4x fewer operations than evaluating it there.
+  term. Same values as `scene.scene_sdf` at every centre, 2.9-6.7x faster than evaluating it there (CPU, session 9).
   """
   xy = cell_centres(scene.bounds_min[:2], shape[:2], resolution).reshape(-1, 2)  # (C, 2) column centres
   heights = scene.bounds_min[2] + (jnp.arange(shape[2]) + 0.5) * resolution  # (L,) layer centres
@@ -76,7 +76,7 @@ def _layer_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: j
   radial = jnp.sqrt(jnp.sum(radial_xy**2, axis=-1) + (dz - along * scene.cylinder_axis[:, 2])**2)
   qr, qa = radial - scene.cylinder_radius, jnp.abs(along) - 0.5 * scene.cylinder_height
   d_cyl = (jnp.sqrt(jnp.maximum(qr, 0.0)**2 + jnp.maximum(qa, 0.0)**2) + jnp.minimum(jnp.maximum(qr, qa), 0.0))
-  nearest = [jnp.min(jnp.where(mask, d, scene_lib.FAR), axis=-1, initial=scene_lib.FAR)
+  nearest = [scene_lib.masked_min(d, mask, axis=-1)
              for d, mask in ((d_box, scene.box_mask), (d_sphere, scene.sphere_mask), (d_cyl, scene.cylinder_mask))]
   return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2])
 
