@@ -131,13 +131,16 @@ class Engine:
     # States of accepted trajectories, those the referee checked, and checked states it flagged although
     # their exact clearance was beyond the band (the states the triage trusts would be like these).
     self.referee_states = collections.Counter(in_trajectories=0, checked=0, flagged_beyond_band=0)
+    self.chunk_log = []  # per chunk: stage seconds and states checked (the first one includes compilation)
 
   def chunk(self, index: int) -> data_lib.Shard:
     """The valid samples of chunk `index` (deterministic in (seed, index))."""
     keys = jax.device_put(chunk_keys(self.seed, index, self.config.batch), self._keys_sharding)
     started = time.perf_counter()
     out = jax.device_get(self._device_chunk(*keys, self.family_config, self.config))
-    self.seconds["planning"] += time.perf_counter() - started
+    planning = time.perf_counter() - started
+    self.seconds["planning"] += planning
+    checked_before = self.referee_states["checked"]
     ok = out["problem_ok"].copy()
     self.rejects["no_problem"] += int(np.sum(~ok))
     for reason, passed in (("no_route", out["route_ok"]), ("optimizer", out["solved"]),
@@ -161,8 +164,12 @@ class Engine:
       rejected = ok & np.any(hit, axis=1)
       self.rejects["referee"] += int(np.sum(rejected))
       ok &= ~rejected
-    self.seconds["referee"] += time.perf_counter() - started
+    refereeing = time.perf_counter() - started
+    self.seconds["referee"] += refereeing
     keep = np.nonzero(ok)[0]
+    self.chunk_log.append({"index": index, "valid": int(keep.size), "planning_s": round(planning, 3),
+                           "referee_s": round(refereeing, 3),
+                           "checked": self.referee_states["checked"] - checked_before})
     return data_lib.Shard(
         scenes=jax.tree.map(lambda x: np.asarray(x[keep]), out["scenes"]),
         start=out["starts"][keep].astype(np.float32), goal=out["goals"][keep].astype(np.float32),
@@ -232,8 +239,9 @@ class Engine:
                "batch": self.config.batch,
                "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
                "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},
-               "referee_triage": self.config.triage, "referee_states": dict(self.referee_states), "device": benchmarking.device_name(),
-               "devices": int(self._keys_sharding.mesh.devices.size)}
+               "referee_triage": self.config.triage, "referee_states": dict(self.referee_states),
+               "device": benchmarking.device_name(), "devices": int(self._keys_sharding.mesh.devices.size),
+               "chunks": self.chunk_log}
     if num_workers == 1:
       data_lib.write_index(out_dir, {"family": self.family, "seed": self.seed})
     return summary

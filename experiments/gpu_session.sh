@@ -5,8 +5,8 @@
 #   foundation  throughput of scenes + grids, FK, referee (experiments.bench_foundation)
 #   network     PTDM inference latency/throughput and training samples/s (experiments.bench_network)
 #   classical   classical planner on held-out problems (experiments.bench_classical)
-#   data        expert data of every family at once, each time-boxed to DATA_SECONDS, into
-#               /tmp/data_<family>; engine summaries in results/engine_<family>_gpu.json
+#   data        expert data of every family at once (ENGINE_WORKERS processes each), time-boxed to DATA_SECONDS, into
+#               /tmp/data_<family>; engine summaries in results/engine_<family>_gpu_w<worker>.json
 #   train       the TRAIN_CONFIGS models at once (default: one PTDM per family), each time-boxed to
 #               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
 #               brought back as assets/checkpoints/<that name>
@@ -73,14 +73,19 @@ for step in "$@"; do
                  --batch "${CLASSICAL_BATCH:-64}" --families "$families" ;;
     # the families at once, sharing the GPU (the 3-D grids are built a layer at a time since session 9); Indoor at half
     # the batch: at 512 beside the other two it ran out of the H100's memory (session 8)
-    data) names=()
+    # ENGINE_WORKERS processes per family share its folder (worker w writes chunks w, w + n, ...): while one
+    # waits on the host-driven referee, another's planning keeps the GPU busy.
+    data) names=(); workers=${ENGINE_WORKERS:-1}
           for f in ${families//,/ }; do
             batch=${ENGINE_BATCH:-512}; [ "$f" = indoor ] && [ "$batch" -ge 2 ] && batch=$(( batch / 2 ))
-            spawn "data_$f" "$(( ${DATA_SECONDS:-60} + 200 ))" python3 -m envgen.generate --config="$f" \
-              --num 10000000 --out "/tmp/data_$f" --batch "$batch" --max-seconds "${DATA_SECONDS:-60}" \
-              --summary "results/engine_${f}_gpu.json"
-            names+=("data_$f"); done
-          finish_parallel "${names[@]}" ;;
+            for (( w = 0; w < workers; w++ )); do
+              spawn "data_${f}_$w" "$(( ${DATA_SECONDS:-60} + 200 ))" python3 -m envgen.generate --config="$f" \
+                --num 10000000 --out "/tmp/data_$f" --batch "$batch" --max-seconds "${DATA_SECONDS:-60}" \
+                --worker "$w" --num-workers "$workers" --summary "results/engine_${f}_gpu_w$w.json"
+              names+=("data_${f}_$w"); done; done
+          finish_parallel "${names[@]}"
+          for f in ${families//,/ }; do run 60 python3 -m envgen.generate --config="$f" --num 1 --out "/tmp/data_$f" \
+            --index-only | grep '"samples"' | tail -n 1; done ;;
     # + 300 s: the time box starts after the compiling steps (~150 s cold on the H200, session 9), then the
     # held-out evaluation and export
     train) names=()

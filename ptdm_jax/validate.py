@@ -526,12 +526,13 @@ class Referee:
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(scene_collision, self_collision, base_overflow) numpy flags of (B, 10) `states`, state b in the scene
     whose fields are `fields[which[b]]` (fields with a leading scene axis, from `scene_fields`)."""
-    out = []
+    # Every chunk is dispatched before any result is fetched, so the device never waits on the host between them.
+    pending = []
     for start, size, bucket in _chunks(len(states), self.max_chunk):
       rows = np.resize(np.arange(start, start + size), bucket)  # pad by repeating rows
       per_state = jax.tree.map(lambda x: x[jnp.asarray(which[rows])], fields)
-      flags = self._state_flags(per_state, jnp.asarray(states[rows], self.data.qpos.dtype))
-      out.append([np.array(x)[:size] for x in flags])
+      pending.append((size, self._state_flags(per_state, jnp.asarray(states[rows], self.data.qpos.dtype))))
+    out = [[np.array(x)[:size] for x in flags] for size, flags in pending]
     return tuple(np.concatenate(parts) for parts in zip(*out))
 
   def exhaustive(self) -> "Referee":
