@@ -42,7 +42,7 @@ def state_clearances(scene: scene_lib.Scene, state: jax.Array,
   base = scene_lib.base_sdf(scene, state[:2], robot.base_height) - robot.base_radius
   arm = jnp.min(jax.vmap(scene_lib.scene_sdf, (None, 0))(scene, centres) - radii)
 
-  gaps, chassis = robot_lib.self_clearances(state, robot)
+  gaps, chassis = robot_lib.self_clearances_of(centres, state, robot)
   self_clearance, chassis = jnp.min(gaps), jnp.min(chassis)
 
   to_faces = jnp.concatenate([centres - scene.bounds_min, scene.bounds_max - centres], axis=1)  # (12, 6)

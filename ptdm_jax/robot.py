@@ -144,10 +144,19 @@ def self_clearances(state: jax.Array, robot: RobotSpec = DDMOMA) -> tuple[jax.Ar
   the distance between surfaces; for each checked sphere the larger of its height above the chassis
   top (+ margin) and its distance outside the chassis radius, the rule of the robot's reference sheet.
   """
-  centres = sphere_centres(state, robot)
+  return self_clearances_of(sphere_centres(state, robot), state, robot)
+
+
+def self_clearances_of(centres: jax.Array, state: jax.Array, robot: RobotSpec = DDMOMA
+                       ) -> tuple[jax.Array, jax.Array]:
+  """`self_clearances` from the state's (12, 3) sphere centres, for callers that have them already."""
   radii = sphere_radii(robot)
   pairs = robot.self_collision_pairs
-  gaps = geometry.safe_norm(centres[pairs[:, 0]] - centres[pairs[:, 1]]) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
+  # Pair differences as one (P, 12) @ (12, 3) product: its gradient is a product too, where gathers
+  # backpropagate as scatters (2x slower for this term on CPU).
+  difference = np.zeros((len(pairs), radii.shape[0]), np.float32)
+  difference[np.arange(len(pairs)), pairs[:, 0]], difference[np.arange(len(pairs)), pairs[:, 1]] = 1.0, -1.0
+  gaps = geometry.safe_norm(jnp.asarray(difference, centres.dtype) @ centres) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
   first = robot.first_chassis_checked_sphere
   above = centres[first:, 2] - radii[first:] - (robot.base_height + robot.chassis_margin)
   radial = geometry.safe_norm(centres[first:, :2] - state[None, :2]) - robot.base_radius - radii[first:]

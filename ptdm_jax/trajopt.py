@@ -166,7 +166,7 @@ def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target:
   radii = jnp.asarray(robot.sphere_radius)
   # The scene has no floor primitive: the floor plane z = 0 bounds every sphere's clearance too.
   arm = arm_factor * radii + arm_margin - jnp.minimum(arm_distance, centres[..., 2])
-  gaps, chassis = jax.vmap(robot_lib.self_clearances, (0, None))(samples.states, robot)
+  gaps, chassis = jax.vmap(robot_lib.self_clearances_of, (0, 0, None))(centres, samples.states, robot)
   self_collision = self_margin - jnp.concatenate([gaps, chassis], axis=1)
   return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, base, arm,
                     self_collision)
