@@ -88,12 +88,18 @@ for step in "$@"; do
             --index-only | grep '"samples"' | tail -n 1; done ;;
     # + 300 s: the time box starts after the compiling steps (~150 s cold on the H200, session 9), then the
     # held-out evaluation and export
-    train) names=()
+    # With DEADLINE (seconds after this script started by which training must have been exported), the time
+    # box shrinks to what is left after the steps before it, less 300 s for compiling, evaluation and export.
+    train) names=(); secs=${TRAIN_SECONDS:-90}
+           if [ -n "${DEADLINE:-}" ]; then
+             left=$(( DEADLINE - SECONDS - 300 )); [ "$left" -lt "$secs" ] && secs=$left; [ "$secs" -lt 20 ] && secs=20
+             echo "### training time box: $secs s (deadline $DEADLINE s, $SECONDS s elapsed)" | tee -a "$log"
+           fi
            for c in ${TRAIN_CONFIGS:-${families//,/ }}; do
              name=${c//:/-}
-             spawn "train_$name" "$(( ${TRAIN_SECONDS:-90} + 300 ))" python3 -m experiments.train --config="$c" \
+             spawn "train_$name" "$(( secs + 300 ))" python3 -m experiments.train --config="$c" \
                --workdir="/tmp/run_$name" --config.data.dir="/tmp/data_${c%%:*}" \
-               --config.train.max_seconds="${TRAIN_SECONDS:-90}" --config.train.checkpoint_every=1000000 ${TRAIN_ARGS:-}
+               --config.train.max_seconds="$secs" --config.train.checkpoint_every=1000000 ${TRAIN_ARGS:-}
              names+=("train_$name"); done
            finish_parallel "${names[@]}"
            for c in ${TRAIN_CONFIGS:-${families//,/ }}; do
