@@ -368,11 +368,11 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     value, grad = value_and_grad_all(trial, multiplier, penalty, candidates)
     return step_all(search, value, grad, config)
 
-  def restart(search, multiplier, penalty):
-    """Re-evaluates the accepted points under new multipliers; the memory carries over."""
-    value, grad = value_and_grad_all(search.x, multiplier, penalty, candidates)
-    direction = jax.vmap(_lbfgs_direction)(grad, search.s, search.y, search.rho)
-    return search._replace(value=value, grad=grad, direction=direction, step=jnp.ones_like(value))
+  def restart(search):
+    """Marks the point for re-evaluation under new multipliers (the memory carries over): the next iteration
+    evaluates x itself, accepts it whatever its cost and turns its gradient into a fresh direction. Written
+    as an iteration so that the cost and its gradient are traced once, in the loop."""
+    return search._replace(value=jnp.full_like(search.value, jnp.inf), step=jnp.zeros_like(search.step))
 
   def final_residual(x, candidate, intervals):
     """Final-xy error with x, y integrated over `intervals` Simpson intervals."""
@@ -394,9 +394,15 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     return jax.vmap(one)(x, candidates)
 
   def body(carry):
-    search, multiplier, penalty, iteration, _, previous_cost, _ = carry
-    search = jax.lax.fori_loop(0, config.check_every, lambda _, s: iterate(s, multiplier, penalty), search)
-    converged = (previous_cost - search.value) <= config.converged_fraction * jnp.abs(search.value)
+    search, multiplier, penalty, iteration, _, _ = carry
+
+    def block(i, state):  # iteration 0 re-evaluates x (see `restart`): its cost is the block's starting cost
+      search, start_cost = state
+      search = iterate(search, multiplier, penalty)
+      return search, jnp.where(i == 0, search.value, start_cost)
+
+    search, start_cost = jax.lax.fori_loop(0, config.check_every + 1, block, (search, search.value))
+    converged = (start_cost - search.value) <= config.converged_fraction * jnp.abs(search.value)
     residual = residuals(search.x)
     far = jnp.linalg.norm(residual, axis=-1) > config.goal_tolerance
     multiplier = multiplier + penalty[:, None] * residual
@@ -404,12 +410,11 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     projected = project(search.x)
     # Keep a projection only where it lands finite (a degenerate Jacobian leaves the point as it was).
     search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
-    search = restart(search, multiplier, penalty)
     assessment = assess_all(unravel_all(search.x), candidates, problem, config)
-    return search, multiplier, penalty, iteration + config.check_every, assessment, search.value, converged
+    return restart(search), multiplier, penalty, iteration + config.check_every, assessment, converged
 
   def cond(carry):
-    *_, iteration, assessment, _, converged = carry
+    *_, iteration, assessment, converged = carry
     return ((iteration < config.max_iterations) & ~jnp.any(assessment.feasible & converged)
             & jnp.any(candidates.active))
 
@@ -417,10 +422,15 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   penalty = jnp.full((num_candidates,), config.penalty_init)
   x = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(params)
   memory = jnp.zeros((num_candidates, config.lbfgs_memory, x.shape[1]), x.dtype)
-  search = restart(_Search(x, None, None, None, None, memory, memory, memory[..., 0]), multiplier, penalty)
-  initial = (search, multiplier, penalty, jnp.asarray(0), assess_all(params, candidates, problem, config),
-             search.value, jnp.zeros((num_candidates,), bool))
-  search, _, _, iterations, assessment, _, _ = jax.lax.while_loop(cond, body, initial)
+  zeros = jnp.zeros_like(x)
+  search = restart(_Search(x, jnp.zeros(num_candidates, x.dtype), zeros, zeros, jnp.zeros(num_candidates, x.dtype),
+                           memory, memory, memory[..., 0]))
+  # The loop always runs a block before it reads an assessment, unless no candidate is active: then this
+  # placeholder (nothing feasible) is the answer.
+  far = jnp.full((num_candidates,), jnp.inf, x.dtype)
+  unassessed = Assessment(jnp.zeros((num_candidates,), bool), far, far, -far, -far, far, far)
+  initial = (search, multiplier, penalty, jnp.asarray(0), unassessed, jnp.zeros((num_candidates,), bool))
+  search, _, _, iterations, assessment, _ = jax.lax.while_loop(cond, body, initial)
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.maximum(-assessment.min_base_clearance, 0.0)
              + jnp.maximum(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
              + assessment.goal_error)
