@@ -1,7 +1,7 @@
 """PTDM post-processing with near-perfect seeds (expert path + smooth noise), CPU timing per problem."""
 import sys, time, json, dataclasses
 import numpy as np, jax, jax.numpy as jnp
-from ptdm_jax import data as data_lib, planner as planner_lib, learned, classical, trajopt, scene as scene_lib
+from ptdm_jax import data as data_lib, planner as planner_lib, learned, classical, trajopt
 shard = data_lib.load_dataset(sys.argv[1]); settings = json.loads(sys.argv[2]); num = int(sys.argv[3]); K = int(sys.argv[4])
 rng = np.random.default_rng(0)
 def plan_one(problem, paths, config):
