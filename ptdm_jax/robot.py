@@ -154,9 +154,9 @@ def self_clearances_of(centres: jax.Array, state: jax.Array, robot: RobotSpec = 
   pairs = robot.self_collision_pairs
   # Pair differences as one (P, 12) @ (12, 3) product: its gradient is a product too, where gathers
   # backpropagate as scatters (2x slower for this term on CPU).
-  difference = np.zeros((len(pairs), radii.shape[0]), np.float32)
-  difference[np.arange(len(pairs)), pairs[:, 0]], difference[np.arange(len(pairs)), pairs[:, 1]] = 1.0, -1.0
-  gaps = geometry.safe_norm(jnp.asarray(difference, centres.dtype) @ centres) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
+  one_hot = np.eye(radii.shape[0], dtype=np.float32)
+  difference = jnp.asarray(one_hot[pairs[:, 0]] - one_hot[pairs[:, 1]], centres.dtype)  # (P, 12)
+  gaps = geometry.safe_norm(difference @ centres) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
   first = robot.first_chassis_checked_sphere
   above = centres[first:, 2] - radii[first:] - (robot.base_height + robot.chassis_margin)
   radial = geometry.safe_norm(centres[first:, :2] - state[None, :2]) - robot.base_radius - radii[first:]
