@@ -71,6 +71,22 @@ def prepare(scene: scene_lib.Scene, start: jax.Array, goal: jax.Array) -> trajop
   return trajopt.PlanningProblem(start, goal, scene, sdf_lib.build_sdf_grid(scene), sdf_lib.build_base_grid(scene))
 
 
+def vmap_unless_single(f: Callable, in_axes: tuple) -> Callable:
+  """`jax.vmap(f, in_axes)`, except that a batch of one calls f itself and adds the axis back: a single query
+  (as T.P. is timed) then keeps real `lax.cond` branches (under vmap they become selects that run both) and
+  while loops without a select per iteration."""
+  batched = jax.vmap(f, in_axes)
+
+  def call(*args):
+    mapped = [a for a, axis in zip(args, in_axes) if axis is not None]
+    if jax.tree.leaves(mapped)[0].shape[0] != 1:
+      return batched(*args)
+    single = [a if axis is None else jax.tree.map(lambda x: x[0], a) for a, axis in zip(args, in_axes)]
+    return jax.tree.map(lambda x: x[None], f(*single))
+
+  return call
+
+
 class Method:
   """A planning method: `solve(problems)` maps a batch of PlanningProblems to optimiser results."""
 
@@ -91,7 +107,7 @@ class ClassicalMethod(Method):
 
   def __init__(self, config: classical.ClassicalConfig = classical.ClassicalConfig()):
     self.config = config
-    self._solve = jax.jit(jax.vmap(classical.plan, (0, None)), static_argnums=1)
+    self._solve = jax.jit(vmap_unless_single(classical.plan, (0, None)), static_argnums=1)
 
   def solve(self, problems):
     out = self._solve(problems, self.config)
@@ -136,7 +152,7 @@ class LearnedMethod(Method):
       raise ValueError(f"num_samples: {num_samples} is not in 1..{self.model.library.paths.shape[0]}")
     self.sampler, self.num_samples, self.spacings = sampler, num_samples, tuple(spacings)
     self.ddpm_steps, self.config, self.key = ddpm_steps, trajopt_config, jax.random.key(seed)
-    self._solve = jax.jit(jax.vmap(self._plan_one, (None, 0, None)))
+    self._solve = jax.jit(vmap_unless_single(self._plan_one, (None, 0, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None))(
         model, problems, key, n), static_argnums=3)
 

@@ -140,12 +140,12 @@ class Violations(NamedTuple):
 
 
 def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target: float, arm_factor: float,
-               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec, exact: bool = False) -> Violations:
+               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec, scene: bool = True) -> Violations:
   """Constraint values at every sample of a trajectory.
 
   base_target: required planar base clearance (m); arm spheres need arm_factor * r + arm_margin;
   self-collision clearances (`robot.self_clearances`) need self_margin.
-  exact: measure distances on the scene's primitives instead of the grids.
+  scene: measure the base and arm clearances on the grids; False leaves them out (NaN).
   """
   v, w = samples.vel[:, traj_lib.ARC], samples.vel[:, traj_lib.YAW]
   acc = samples.acc[:, :2] / jnp.array([robot.max_accel, robot.max_yaw_accel])
@@ -155,21 +155,31 @@ def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target:
   joint_limits = jnp.abs(samples.states[:, 3:]) / jnp.asarray(robot.joint_limits) - 1.0
 
   centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, robot)  # (K, 12, 3)
-  if exact:
-    base_distance = jax.vmap(scene_lib.base_sdf, (None, 0, None))(problem.scene, samples.states[:, :2],
-                                                                 robot.base_height)
-    arm_distance = jax.vmap(jax.vmap(scene_lib.scene_sdf, (None, 0)), (None, 0))(problem.scene, centres)
+  if scene:
+    base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot,
+                                     exact=False)
   else:
-    base_distance = sdf_lib.lookup_many(problem.base_grid, samples.states[:, :2])
-    arm_distance = sdf_lib.lookup_many(problem.sdf_grid, centres)
-  base = base_target - base_distance
-  radii = jnp.asarray(robot.sphere_radius)
-  # The scene has no floor primitive: the floor plane z = 0 bounds every sphere's clearance too.
-  arm = arm_factor * radii + arm_margin - jnp.minimum(arm_distance, centres[..., 2])
+    base, arm = jnp.full(centres.shape[:1], jnp.nan), jnp.full(centres.shape[:2], jnp.nan)
   gaps, chassis = jax.vmap(robot_lib.self_clearances_of, (0, 0, None))(centres, samples.states, robot)
   self_collision = self_margin - jnp.concatenate([gaps, chassis], axis=1)
   return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, base, arm,
                     self_collision)
+
+
+def clearance_shortfalls(states: jax.Array, centres: jax.Array, problem: PlanningProblem, base_target: float,
+                         arm_factor: float, arm_margin: float, robot: robot_lib.RobotSpec,
+                         exact: bool) -> tuple[jax.Array, jax.Array]:
+  """Metres short of the required base (K,) and arm-sphere (K, 12) clearances at states (K, 10) whose sphere
+  centres are (K, 12, 3); exact: on the scene's primitives instead of the grids."""
+  if exact:
+    base_distance = jax.vmap(scene_lib.base_sdf, (None, 0, None))(problem.scene, states[:, :2], robot.base_height)
+    arm_distance = jax.vmap(jax.vmap(scene_lib.scene_sdf, (None, 0)), (None, 0))(problem.scene, centres)
+  else:
+    base_distance = sdf_lib.lookup_many(problem.base_grid, states[:, :2])
+    arm_distance = sdf_lib.lookup_many(problem.sdf_grid, centres)
+  radii = jnp.asarray(robot.sphere_radius)
+  # The scene has no floor primitive: the floor plane z = 0 bounds every sphere's clearance too.
+  return base_target - base_distance, arm_factor * radii + arm_margin - jnp.minimum(arm_distance, centres[..., 2])
 
 
 def objective(params: Params, multiplier: jax.Array, penalty: jax.Array, candidate: Candidate,
@@ -200,25 +210,57 @@ class Assessment(NamedTuple):
   feasible: jax.Array  # bool
   duration: jax.Array  # s
   worst_limit_ratio: jax.Array  # max over dynamic and joint limits of |value| / limit
-  min_base_clearance: jax.Array  # m, exact planar distance minus base radius and exact_margin
-  min_arm_clearance: jax.Array  # m, exact distance minus each sphere's radius and exact_margin
+  min_base_clearance: jax.Array  # m, exact planar distance minus base radius and exact_margin (NaN: not measured)
+  min_arm_clearance: jax.Array  # m, exact distance minus each sphere's radius and exact_margin (NaN: not measured)
   max_self_overlap: jax.Array  # m
   goal_error: jax.Array  # m
 
 
-def assess(params: Params, candidate: Candidate, problem: PlanningProblem, config: TrajOptConfig) -> Assessment:
-  """Acceptance test on dense samples: limits within tolerance, no contact on the grids, goal reached."""
+def _dense_samples(params: Params, candidate: Candidate, problem: PlanningProblem,
+                   config: TrajOptConfig) -> tuple[traj_lib.Trajectory, traj_lib.Samples]:
   traj = build_trajectory(params, candidate, problem)
-  samples = traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
-  viol = violations(samples, problem, config.robot.base_radius + config.exact_margin, 1.0, config.exact_margin,
-                    0.0, config.robot, exact=True)
+  return traj, traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
+
+
+def assess_without_scene(params: Params, candidate: Candidate, problem: PlanningProblem,
+                         config: TrajOptConfig) -> Assessment:
+  """The acceptance test on dense samples but for the scene: limits within tolerance, no self-collision, goal
+  reached. `feasible` says these pass; the clearances are NaN (not measured)."""
+  traj, samples = _dense_samples(params, candidate, problem, config)
+  viol = violations(samples, problem, 0.0, 1.0, 0.0, 0.0, config.robot, scene=False)
   worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
                                    viol.joint_accel.max(), viol.joint_limits.max()]))
   goal_error = jnp.linalg.norm(samples.states[-1, :2] - problem.goal[:2])
-  base, arm, self_overlap = -viol.base_clearance.max(), -viol.arm_clearance.max(), viol.self_collision.max()
-  feasible = ((worst <= 1.0 + config.limit_tolerance) & (base >= 0.0) & (arm >= 0.0) & (self_overlap <= 0.0)
-              & (goal_error <= config.goal_tolerance) & jnp.isfinite(traj.duration) & candidate.active)
-  return Assessment(feasible, traj.duration, worst, base, arm, self_overlap, goal_error)
+  self_overlap = viol.self_collision.max()
+  passes = ((worst <= 1.0 + config.limit_tolerance) & (self_overlap <= 0.0) & (goal_error <= config.goal_tolerance)
+            & jnp.isfinite(traj.duration) & candidate.active)
+  unmeasured = jnp.asarray(jnp.nan, traj.duration.dtype)
+  return Assessment(passes, traj.duration, worst, unmeasured, unmeasured, self_overlap, goal_error)
+
+
+def exact_clearances(params: Params, candidate: Candidate, problem: PlanningProblem,
+                     config: TrajOptConfig) -> tuple[jax.Array, jax.Array]:
+  """Least exact base and arm clearance (m) on the dense samples, beyond the radii and `exact_margin`."""
+  _, samples = _dense_samples(params, candidate, problem, config)
+  centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, config.robot)
+  base, arm = clearance_shortfalls(samples.states, centres, problem, config.robot.base_radius + config.exact_margin,
+                                   1.0, config.exact_margin, config.robot, exact=True)
+  return -base.max(), -arm.max()
+
+
+def assess_all(params: Params, candidates: Candidate, problem: PlanningProblem, config: TrajOptConfig) -> Assessment:
+  """Acceptance test of C candidates (leading axis): limits within tolerance, no contact with the scene's
+  primitives, no self-collision, goal reached. The exact scene distances (most of the test's cost) are measured
+  only when some candidate passes the rest; otherwise the clearances are NaN. Under a vmap over problems the
+  branch becomes a select and both run."""
+  partial = jax.vmap(assess_without_scene, (0, 0, None, None))(params, candidates, problem, config)
+
+  def with_scene():
+    base, arm = jax.vmap(exact_clearances, (0, 0, None, None))(params, candidates, problem, config)
+    return partial._replace(feasible=partial.feasible & (base >= 0.0) & (arm >= 0.0), min_base_clearance=base,
+                            min_arm_clearance=arm)
+
+  return jax.lax.cond(jnp.any(partial.feasible), with_scene, lambda: partial)
 
 
 def trapezoid_time(distance: jax.Array, max_rate: float, max_accel: float) -> jax.Array:
@@ -361,7 +403,6 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
   value_and_grad_all = jax.vmap(value_and_grad)
   step_all = jax.vmap(_search_step, (0, 0, 0, None))
-  assess_all = jax.vmap(assess, (0, 0, None, None))
 
   def iterate(search, multiplier, penalty):
     trial = search.x + search.step[:, None] * search.direction
@@ -431,8 +472,9 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   unassessed = Assessment(jnp.zeros((num_candidates,), bool), far, far, -far, -far, far, far)
   initial = (search, multiplier, penalty, jnp.asarray(0), unassessed, jnp.zeros((num_candidates,), bool))
   search, _, _, iterations, assessment, _ = jax.lax.while_loop(cond, body, initial)
-  badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.maximum(-assessment.min_base_clearance, 0.0)
-             + jnp.maximum(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
+  # fmax: clearances left unmeasured (NaN, see `assess_all`) add nothing
+  badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.fmax(-assessment.min_base_clearance, 0.0)
+             + jnp.fmax(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
              + assessment.goal_error)
   score = jnp.where(assessment.feasible, assessment.duration, 1e6 + jnp.nan_to_num(badness, nan=1e6))
   return Result(unravel_all(search.x), assessment, jnp.argmin(score), jnp.any(assessment.feasible), iterations)
