@@ -57,11 +57,14 @@ def main(argv=None) -> int:
           f"{result['scenes_only_per_s'][name]:,.0f} / s, grids alone {result['grids_only_per_s'][name]:,.0f} / s)",
           file=sys.stderr)
 
+  # Two output layouts of the same centres: (B, 12, 3) as the planner uses them, and batch-minor (12, 3, B), whose
+  # every coordinate row is contiguous (wider stores). FK takes well under a millisecond, so more repeats.
   states = robot.random_states(jax.random.key(args.seed), args.fk_batch)
-  fk = jax.jit(jax.vmap(robot.sphere_centres))
-  seconds = benchmarking.median_seconds(lambda: fk(states), repeats=args.repeats)
-  result["fk_states_per_s"] = args.fk_batch / seconds
-  print(f"FK: {args.fk_batch / seconds:,.0f} states / s", file=sys.stderr)
+  for key, out_axes in (("fk_states_per_s", 0), ("fk_states_per_s_batch_minor", 2)):
+    fk = jax.jit(jax.vmap(robot.sphere_centres, out_axes=out_axes))
+    result[key] = args.fk_batch / benchmarking.median_seconds(lambda: fk(states), repeats=max(args.repeats, 20))
+  print(f"FK: {result['fk_states_per_s']:,.0f} states / s as (B, 12, 3), {result['fk_states_per_s_batch_minor']:,.0f}"
+        " as (12, 3, B)", file=sys.stderr)
 
   result["referee_states_per_s"] = validate.benchmark_referee(args.referee_states, seed=args.seed,
                                                               repeats=args.repeats)
