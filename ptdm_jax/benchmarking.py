@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import subprocess
 import time
 from typing import Any, Callable
 
@@ -67,10 +68,21 @@ def batched_rate(planner, problems, batch: int) -> float:
   return len(chunks) * batch / (total_ms / 1e3)
 
 
+def source_commit() -> str | None:
+  """The checkout's short commit hash, with '+changes' when tracked files differ from it; None outside git."""
+  root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+  try:
+    run = lambda *args: subprocess.run(["git", "-C", root, *args], capture_output=True, text=True, check=True).stdout
+    return run("rev-parse", "--short", "HEAD").strip() + ("+changes" if run("status", "--porcelain", "-uno").strip()
+                                                         else "")
+  except (OSError, subprocess.CalledProcessError):
+    return None
+
+
 def write_result(name: str, payload: dict, directory: str = "results") -> str:
-  """Writes results/<name>_<device tag>.json with the device and JAX version added; returns the path."""
+  """Writes results/<name>_<device tag>.json with the device, JAX version and commit added; returns the path."""
   os.makedirs(directory, exist_ok=True)
-  payload = {"device": device_name(), "jax": jax.__version__, **payload}
+  payload = {"device": device_name(), "jax": jax.__version__, "commit": source_commit(), **payload}
   path = os.path.join(directory, f"{name}_{device_tag()}.json")
   with open(path, "w") as f:
     json.dump(payload, f, indent=1)
