@@ -216,17 +216,13 @@ class Assessment(NamedTuple):
   goal_error: jax.Array  # m
 
 
-def _dense_samples(params: Params, candidate: Candidate, problem: PlanningProblem,
-                   config: TrajOptConfig) -> tuple[traj_lib.Trajectory, traj_lib.Samples]:
-  traj = build_trajectory(params, candidate, problem)
-  return traj, traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
-
-
 def assess_without_scene(params: Params, candidate: Candidate, problem: PlanningProblem,
-                         config: TrajOptConfig) -> Assessment:
+                         config: TrajOptConfig) -> tuple[Assessment, jax.Array, jax.Array]:
   """The acceptance test on dense samples but for the scene: limits within tolerance, no self-collision, goal
-  reached. `feasible` says these pass; the clearances are NaN (not measured)."""
-  traj, samples = _dense_samples(params, candidate, problem, config)
+  reached. `feasible` says these pass; the clearances are NaN (not measured). Also returns the dense states
+  (K, 10) and their sphere centres (K, 12, 3) for `exact_clearances`."""
+  traj = build_trajectory(params, candidate, problem)
+  samples = traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
   viol = violations(samples, problem, 0.0, 1.0, 0.0, 0.0, config.robot, scene=False)
   worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
                                    viol.joint_accel.max(), viol.joint_limits.max()]))
@@ -235,16 +231,18 @@ def assess_without_scene(params: Params, candidate: Candidate, problem: Planning
   passes = ((worst <= 1.0 + config.limit_tolerance) & (self_overlap <= 0.0) & (goal_error <= config.goal_tolerance)
             & jnp.isfinite(traj.duration) & candidate.active)
   unmeasured = jnp.asarray(jnp.nan, traj.duration.dtype)
-  return Assessment(passes, traj.duration, worst, unmeasured, unmeasured, self_overlap, goal_error)
-
-
-def exact_clearances(params: Params, candidate: Candidate, problem: PlanningProblem,
-                     config: TrajOptConfig) -> tuple[jax.Array, jax.Array]:
-  """Least exact base and arm clearance (m) on the dense samples, beyond the radii and `exact_margin`."""
-  _, samples = _dense_samples(params, candidate, problem, config)
+  # The same FK as inside `violations`: the compiler computes it once.
   centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, config.robot)
-  base, arm = clearance_shortfalls(samples.states, centres, problem, config.robot.base_radius + config.exact_margin,
-                                   1.0, config.exact_margin, config.robot, exact=True)
+  return Assessment(passes, traj.duration, worst, unmeasured, unmeasured, self_overlap, goal_error), \
+      samples.states, centres
+
+
+def exact_clearances(states: jax.Array, centres: jax.Array, problem: PlanningProblem,
+                     config: TrajOptConfig) -> tuple[jax.Array, jax.Array]:
+  """Least exact base and arm clearance (m) over states (K, 10) with sphere centres (K, 12, 3), beyond the radii
+  and `exact_margin`."""
+  base, arm = clearance_shortfalls(states, centres, problem, config.robot.base_radius + config.exact_margin, 1.0,
+                                   config.exact_margin, config.robot, exact=True)
   return -base.max(), -arm.max()
 
 
@@ -253,14 +251,14 @@ def assess_all(params: Params, candidates: Candidate, problem: PlanningProblem, 
   primitives, no self-collision, goal reached. The exact scene distances (most of the test's cost) are measured
   only when some candidate passes the rest; otherwise the clearances are NaN. Under a vmap over problems the
   branch becomes a select and both run."""
-  partial = jax.vmap(assess_without_scene, (0, 0, None, None))(params, candidates, problem, config)
+  partial, states, centres = jax.vmap(assess_without_scene, (0, 0, None, None))(params, candidates, problem, config)
 
-  def with_scene():
-    base, arm = jax.vmap(exact_clearances, (0, 0, None, None))(params, candidates, problem, config)
+  def with_scene(states, centres):
+    base, arm = jax.vmap(exact_clearances, (0, 0, None, None))(states, centres, problem, config)
     return partial._replace(feasible=partial.feasible & (base >= 0.0) & (arm >= 0.0), min_base_clearance=base,
                             min_arm_clearance=arm)
 
-  return jax.lax.cond(jnp.any(partial.feasible), with_scene, lambda: partial)
+  return jax.lax.cond(jnp.any(partial.feasible), with_scene, lambda *_: partial, states, centres)
 
 
 def trapezoid_time(distance: jax.Array, max_rate: float, max_accel: float) -> jax.Array:

@@ -150,3 +150,24 @@ def test_smooth_relu_is_c2_with_finite_gradients(x):
   eps = 1e-4
   for fn in (f, jax.grad(f)):
     assert abs(float(fn(x + eps)) - float(fn(x - eps))) < 1e-2  # continuous up to the second derivative
+
+
+def test_acceptance_measures_the_scene_only_when_the_rest_passes():
+  scene, problem = _problem([((0.0, 1.5, 0.5), (1.0, 0.5, 1.0), 0.0)], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  out, _ = _solve(problem)
+  config, best = CONFIG.trajopt, int(out.result.best)
+  solved = trajopt.assess_all(out.result.params, out.candidates, problem, config)
+  assert bool(solved.feasible[best])
+  # The base clearance it reports, against the exact planar distance at the same dense samples.
+  pick = lambda x: x[best]
+  traj = trajopt.build_trajectory(jax.tree.map(pick, out.result.params), jax.tree.map(pick, out.candidates), problem)
+  xy = trajectory.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece).states[:, :2]
+  exact = jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, xy, robot.DDMOMA.base_height)
+  expected = float(jnp.min(exact)) - robot.DDMOMA.base_radius - config.exact_margin
+  np.testing.assert_allclose(float(solved.min_base_clearance[best]), expected, atol=1e-5)
+  # Three times faster, every candidate breaks the speed limits: the scene is left unmeasured.
+  rushed = out.result.params.replace(log_duration=out.result.params.log_duration - np.log(3.0))
+  fast = trajopt.assess_all(rushed, out.candidates, problem, config)
+  assert not bool(jnp.any(fast.feasible))
+  assert float(jnp.min(fast.worst_limit_ratio)) > 1.5
+  assert bool(jnp.all(jnp.isnan(fast.min_base_clearance))) and bool(jnp.all(jnp.isnan(fast.min_arm_clearance)))
