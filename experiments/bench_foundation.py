@@ -60,9 +60,10 @@ def main(argv=None) -> int:
   # Two output layouts of the same centres: (B, 12, 3) as the planner uses them, and batch-minor (12, 3, B), whose
   # every coordinate row is contiguous (wider stores). FK takes well under a millisecond, so more repeats.
   states = robot.random_states(jax.random.key(args.seed), args.fk_batch)
+  result["fk_repeats"] = max(args.repeats, 20)
   for key, out_axes in (("fk_states_per_s", 0), ("fk_states_per_s_batch_minor", 2)):
     fk = jax.jit(jax.vmap(robot.sphere_centres, out_axes=out_axes))
-    result[key] = args.fk_batch / benchmarking.median_seconds(lambda: fk(states), repeats=max(args.repeats, 20))
+    result[key] = args.fk_batch / benchmarking.median_seconds(lambda: fk(states), repeats=result["fk_repeats"])
   print(f"FK: {result['fk_states_per_s']:,.0f} states / s as (B, 12, 3), {result['fk_states_per_s_batch_minor']:,.0f}"
         " as (12, 3, B)", file=sys.stderr)
 

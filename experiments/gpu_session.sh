@@ -11,6 +11,7 @@
 #               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
 #               brought back as assets/checkpoints/<that name>
 #   benchmark   experiments.benchmark (BENCH_ARGS) on the models in /tmp/models
+# The machine's copy has no .git: put PTDM_JAX_COMMIT=<short hash> before the command so results record their commit.
 # Run `data train` in one call: the machine can be taken back between calls (session 8), and /tmp with it.
 # Keep DATA_SECONDS + TRAIN_SECONDS near 350: each job may run 200-300 s past its box (compiles, evaluation),
 # and a call stops at 600 s.

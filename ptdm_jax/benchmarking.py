@@ -68,21 +68,29 @@ def batched_rate(planner, problems, batch: int) -> float:
   return len(chunks) * batch / (total_ms / 1e3)
 
 
-def source_commit() -> str | None:
-  """The checkout's short commit hash, with '+changes' when tracked files differ from it; None outside git."""
+def _source_commit() -> str | None:
+  """The checkout's short commit hash, with '+changes' when the tracked source differs from it; else the
+  PTDM_JAX_COMMIT environment variable (a copy without git, as on the GPU machine), else None."""
   root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
   try:
-    run = lambda *args: subprocess.run(["git", "-C", root, *args], capture_output=True, text=True, check=True).stdout
-    return run("rev-parse", "--short", "HEAD").strip() + ("+changes" if run("status", "--porcelain", "-uno").strip()
-                                                         else "")
-  except (OSError, subprocess.CalledProcessError):
-    return None
+    run = lambda *args: subprocess.run(["git", "-C", root, *args], capture_output=True, text=True, check=True,
+                                       timeout=10).stdout.strip()
+    if os.path.realpath(run("rev-parse", "--show-toplevel")) == os.path.realpath(root):  # not an enclosing repo's
+      changed = run("status", "--porcelain", "--", "ptdm_jax", "envgen", "experiments")
+      return run("rev-parse", "--short", "HEAD") + ("+changes" if changed else "")
+  except (OSError, subprocess.SubprocessError):
+    pass
+  return os.environ.get("PTDM_JAX_COMMIT")
+
+
+# Read once, at import: a long benchmark records the code it started with, not a commit made while it ran.
+SOURCE_COMMIT = _source_commit()
 
 
 def write_result(name: str, payload: dict, directory: str = "results") -> str:
   """Writes results/<name>_<device tag>.json with the device, JAX version and commit added; returns the path."""
   os.makedirs(directory, exist_ok=True)
-  payload = {"device": device_name(), "jax": jax.__version__, "commit": source_commit(), **payload}
+  payload = {"device": device_name(), "jax": jax.__version__, "commit": SOURCE_COMMIT, **payload}
   path = os.path.join(directory, f"{name}_{device_tag()}.json")
   with open(path, "w") as f:
     json.dump(payload, f, indent=1)

@@ -72,15 +72,17 @@ def prepare(scene: scene_lib.Scene, start: jax.Array, goal: jax.Array) -> trajop
 
 
 def vmap_unless_single(f: Callable, in_axes: tuple) -> Callable:
-  """`jax.vmap(f, in_axes)`, except that a batch of one calls f itself and adds the axis back: a single query
-  (as T.P. is timed) then keeps real `lax.cond` branches (under vmap they become selects that run both) and
-  while loops without a select per iteration."""
+  """`jax.vmap(f, in_axes)` (each axis 0 or None), except that a batch of one calls f itself and adds the axis
+  back: a single query (as T.P. is timed) then keeps real `lax.cond` branches (under vmap they become selects
+  that run both) and while loops without a select per iteration."""
+  if any(axis not in (0, None) for axis in in_axes):
+    raise ValueError(f"in_axes: expected 0 or None each, got {in_axes}")
   batched = jax.vmap(f, in_axes)
 
   def call(*args):
-    mapped = [a for a, axis in zip(args, in_axes) if axis is not None]
-    if jax.tree.leaves(mapped)[0].shape[0] != 1:
-      return batched(*args)
+    mapped = jax.tree.leaves([a for a, axis in zip(args, in_axes) if axis is not None])
+    if any(x.ndim == 0 or x.shape[0] != 1 for x in mapped):
+      return batched(*args)  # vmap itself reports mismatched or missing batch axes
     single = [a if axis is None else jax.tree.map(lambda x: x[0], a) for a, axis in zip(args, in_axes)]
     return jax.tree.map(lambda x: x[None], f(*single))
 

@@ -134,36 +134,39 @@ class Violations(NamedTuple):
   joint_speed: jax.Array  # (K, 7)
   joint_accel: jax.Array  # (K, 7)
   joint_limits: jax.Array  # (K, 7)
-  base_clearance: jax.Array  # (K,) metres short of the required base clearance
-  arm_clearance: jax.Array  # (K, 12) metres short of the required sphere clearance
+  base_clearance: jax.Array | None  # (K,) metres short of the required base clearance (None: not measured)
+  arm_clearance: jax.Array | None  # (K, 12) metres short of the required sphere clearance (None: not measured)
   self_collision: jax.Array  # (K, P + S) metres short of self clearance (pairs, then spheres vs chassis)
 
 
 def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target: float, arm_factor: float,
-               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec, scene: bool = True) -> Violations:
-  """Constraint values at every sample of a trajectory.
+               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec) -> Violations:
+  """Constraint values at every sample of a trajectory, clearances on the grids.
 
   base_target: required planar base clearance (m); arm spheres need arm_factor * r + arm_margin;
   self-collision clearances (`robot.self_clearances`) need self_margin.
-  scene: measure the base and arm clearances on the grids; False leaves them out (NaN).
   """
+  motion, centres = motion_violations(samples, self_margin, robot)
+  base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot,
+                                   exact=False)
+  return motion._replace(base_clearance=base, arm_clearance=arm)
+
+
+def motion_violations(samples: traj_lib.Samples, self_margin: float,
+                      robot: robot_lib.RobotSpec) -> tuple[Violations, jax.Array]:
+  """The constraints that need no scene: `Violations` with the base and arm clearances None, and the sphere
+  centres (K, 12, 3) of the samples."""
   v, w = samples.vel[:, traj_lib.ARC], samples.vel[:, traj_lib.YAW]
   acc = samples.acc[:, :2] / jnp.array([robot.max_accel, robot.max_yaw_accel])
   coupling = _smooth_abs(v) / robot.max_speed + _smooth_abs(w) / robot.max_yaw_rate - 1.0
   joint_speed = _smooth_abs(samples.vel[:, 2:]) / robot.max_joint_speed - 1.0
   joint_accel = _smooth_abs(samples.acc[:, 2:]) / robot.max_joint_accel - 1.0
   joint_limits = jnp.abs(samples.states[:, 3:]) / jnp.asarray(robot.joint_limits) - 1.0
-
   centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, robot)  # (K, 12, 3)
-  if scene:
-    base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot,
-                                     exact=False)
-  else:
-    base, arm = jnp.full(centres.shape[:1], jnp.nan), jnp.full(centres.shape[:2], jnp.nan)
   gaps, chassis = jax.vmap(robot_lib.self_clearances_of, (0, 0, None))(centres, samples.states, robot)
   self_collision = self_margin - jnp.concatenate([gaps, chassis], axis=1)
-  return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, base, arm,
-                    self_collision)
+  return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, None, None,
+                    self_collision), centres
 
 
 def clearance_shortfalls(states: jax.Array, centres: jax.Array, problem: PlanningProblem, base_target: float,
@@ -223,7 +226,7 @@ def assess_without_scene(params: Params, candidate: Candidate, problem: Planning
   (K, 10) and their sphere centres (K, 12, 3) for `exact_clearances`."""
   traj = build_trajectory(params, candidate, problem)
   samples = traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
-  viol = violations(samples, problem, 0.0, 1.0, 0.0, 0.0, config.robot, scene=False)
+  viol, centres = motion_violations(samples, 0.0, config.robot)
   worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
                                    viol.joint_accel.max(), viol.joint_limits.max()]))
   goal_error = jnp.linalg.norm(samples.states[-1, :2] - problem.goal[:2])
@@ -231,8 +234,6 @@ def assess_without_scene(params: Params, candidate: Candidate, problem: Planning
   passes = ((worst <= 1.0 + config.limit_tolerance) & (self_overlap <= 0.0) & (goal_error <= config.goal_tolerance)
             & jnp.isfinite(traj.duration) & candidate.active)
   unmeasured = jnp.asarray(jnp.nan, traj.duration.dtype)
-  # The same FK as inside `violations`: the compiler computes it once.
-  centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, config.robot)
   return Assessment(passes, traj.duration, worst, unmeasured, unmeasured, self_overlap, goal_error), \
       samples.states, centres
 
@@ -326,7 +327,9 @@ class Result(NamedTuple):
 
   params: Params  # (C, ...) final variables of every candidate
   assessment: Assessment  # (C,) acceptance test of every candidate
-  best: jax.Array  # index of the shortest feasible candidate (the least bad one if none is feasible)
+  # index of the shortest feasible candidate; if none is feasible, the least bad one by limits, goal error,
+  # self-overlap and, where they were measured (see `assess_all`), clearances
+  best: jax.Array
   success: jax.Array  # bool: some candidate passed
   iterations: jax.Array  # solver iterations run (one cost evaluation per candidate each)
 
