@@ -367,13 +367,19 @@ def problem_from_dict(data, base_dir: str | os.PathLike = ".", capacity=None, ch
       raise ValueError(f"scene_file: no such file {resolved!r}")
     cache = scene_cache if scene_cache is not None else {}
     if resolved not in cache:
-      cache[resolved] = read_scene(resolved, capacity)
-    scene = cache[resolved]
+      cache[resolved] = read_scene_file(resolved, capacity)
+    parsed = cache[resolved]
   else:
     try:
-      scene = scene_from_dict(data["scene"], capacity, base_dir)
+      parsed = scene_file_from_dict(data["scene"], capacity, base_dir)
     except ValueError as err:
       raise ValueError(f"scene: {err}") from err
+  if parsed.meshes:
+    # The planners' exact acceptance test and the MJX referee see primitives only: planning through a
+    # mesh they cannot see would return unchecked trajectories.
+    raise ValueError(f"scene: {len(parsed.meshes)} mesh obstacle(s); the planners take primitive scenes only "
+                     "(envgen.meshes builds grids and point clouds of mesh scenes for other uses)")
+  scene = parsed.scene
   states = {}
   for name in ("start", "goal"):
     if name not in data:

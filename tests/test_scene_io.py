@@ -175,6 +175,8 @@ PROBLEM_CASES = [
     ("two scenes", dict(scene_file="x.json"), "scene: give exactly one"),
     ("no scene file", dict(scene=_DELETE, scene_file="nope.json"), "scene_file: no such file"),
     ("bad inline scene", dict(scene={"boxes": []}), "scene: format: missing"),
+    ("mesh obstacle", dict(scene={**_scene_data(), "meshes": [{"file": "scan.glb"}]}),
+     "scene: 1 mesh obstacle.* primitive scenes only"),
 ]
 
 
