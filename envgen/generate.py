@@ -30,11 +30,11 @@ from ptdm_jax import classical
 from ptdm_jax import clearance
 from ptdm_jax import data as data_lib
 from ptdm_jax import planner as planner_lib
+from ptdm_jax import robot as robot_lib
 from ptdm_jax import trajectory as traj_lib
 from ptdm_jax import trajopt
 from ptdm_jax import validate
 
-PATH_POINTS = 64
 REJECT_REASONS = ("no_problem", "no_route", "optimizer", "too_long", "referee")
 
 
@@ -78,7 +78,7 @@ def _chunk_on_device(scene_keys: jax.Array, problem_keys: jax.Array, family_conf
   out = jax.vmap(classical.plan, (0, None))(problems, config.classical)
   trajectories = jax.vmap(trajopt.best_trajectory)(out.result, out.candidates, problems)
   dense = jax.vmap(traj_lib.states_at_steps, (0, None, None))(trajectories, config.check_dt, config.check_steps)
-  paths = jax.vmap(traj_lib.resample_by_arc_length, (0, None))(dense, PATH_POINTS)
+  paths = jax.vmap(traj_lib.resample_by_arc_length, (0, None))(dense, robot_lib.PATH_WAYPOINTS)
   clearances = None
   if config.referee_band is not None:
     def nearest(scene, state):  # (scene and chassis keep-out, sphere pairs)

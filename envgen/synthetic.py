@@ -22,7 +22,7 @@ NUM_SAMPLES = 48
 def synthetic_dataset(directory: str, num_samples: int = NUM_SAMPLES, seed: int = 0) -> str:
   """Writes the dataset as one shard into `directory`; returns `directory`."""
   rng = np.random.default_rng(seed)
-  s = np.linspace(0.0, 1.0, 64)[:, None]
+  s = np.linspace(0.0, 1.0, robot_lib.PATH_WAYPOINTS)[:, None]
   scenes, starts, goals, paths = [], [], [], []
   for _ in range(num_samples):
     box = ((rng.uniform(-3, 3), rng.uniform(-3, 3), 0.4), (0.6, 0.6, 0.8), 0.0)

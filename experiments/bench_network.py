@@ -20,6 +20,7 @@ import numpy as np
 from envgen import heldout
 from experiments import configs
 from ptdm_jax import benchmarking, features, learned, primitives, train
+from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 
 
@@ -46,7 +47,7 @@ def main(argv=None) -> int:
   optimizer, mesh = train.make_optimizer(config), train.make_mesh()
   state = train.init_state(network, optimizer, config, mesh)
   # A library and normaliser of the right shapes (straight-line primitives): the cost does not depend on them.
-  shot = jax.vmap(primitives.shoot)(jnp.linspace(starts, goals, 64, axis=1), starts, goals)
+  shot = jax.vmap(primitives.shoot)(jnp.linspace(starts, goals, robot_lib.PATH_WAYPOINTS, axis=1), starts, goals)
   normaliser = primitives.fit_normaliser(shot)
   library = primitives.PrimitiveLibrary(jnp.broadcast_to(shot[:1], (config.primitives.num,) + shot.shape[1:]))
   model = train.make_model(network, state.params, library, normaliser, config)

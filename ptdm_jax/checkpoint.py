@@ -14,16 +14,14 @@ import jax.numpy as jnp
 import orbax.checkpoint as ocp
 
 from ptdm_jax import learned, primitives, train
+from ptdm_jax.models import network as network_lib
 
 PARAMS_DIR = "params"
 
 
 def _abstract_params(config):
   network = train.make_network(config)
-  n = config.num_points
-  dummy = (jnp.zeros((1, n, 3)), jnp.zeros((1, 18, 4)), jnp.zeros((1, 2, 11)), jnp.zeros((1, 64, 11)),
-           jnp.zeros((1,), jnp.int32))
-  return network, jax.eval_shape(network.init, jax.random.key(0), *dummy)
+  return network, jax.eval_shape(network.init, jax.random.key(0), *network_lib.init_inputs(config.num_points))
 
 
 def load_params(directory: str, config):

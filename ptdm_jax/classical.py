@@ -34,7 +34,7 @@ class ClassicalConfig:
   detour_factor: float = 2.0  # alternative routes at most this times the shortest
   min_separation: float = 0.8  # m: a via-point this far from every earlier route makes a new one
   separation_cap: float = 2.0  # m: beyond this, prefer the shorter route
-  path_points: int = 64
+  path_points: int = robot_lib.PATH_WAYPOINTS
   descent_steps: int = 320  # grid cells walked down a geodesic field (covers 2x the longest room path)
   smoothing_passes: int = 4
   trajopt: trajopt.TrajOptConfig = trajopt.TrajOptConfig()

@@ -29,7 +29,7 @@ _free = jax.jit(lambda scene, state: jnp.min(jnp.stack(list(clearance.state_clea
 
 
 def plan_path(scene: scene_lib.Scene, start: np.ndarray, goal: np.ndarray, time_limit: float = 2.0,
-              num_points: int = 64, seed: int = 0, robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> np.ndarray | None:
+              num_points: int = robot_lib.PATH_WAYPOINTS, seed: int = 0, robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> np.ndarray | None:
   """(num_points, 10) collision-free geometric path from start to goal, or None if none was found in time.
 
   The path is uniform in xy arc length; yaw in the returned path is OMPL's (callers replace it by the

@@ -139,11 +139,12 @@ class LearnedMethod(Method):
   """Network samples -> pruned twice (0.5 m, 0.2 m) -> all candidates optimised in one vmapped call.
 
   `name` picks the sampler (ptdm: top-K primitives, 2 DDIM steps; atdm: all anchors denoised, best K kept;
-  ddpm: Gaussian start, `ddpm_steps` DDIM steps) and checks the checkpoint was trained for it.
+  ddpm: Gaussian start, `ddpm_steps` DDIM steps, by default the checkpoint's `diffusion.ddpm_sample_steps`)
+  and checks the checkpoint was trained for it.
   """
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
-               num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int = 50,
+               num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int | None = None,
                trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0):
     sampler, encoder, mode = LEARNED_METHODS[name]
     checkpoint = checkpoint or shipped_checkpoint(name, family)
@@ -153,7 +154,8 @@ class LearnedMethod(Method):
     if not 1 <= num_samples <= self.model.library.paths.shape[0]:
       raise ValueError(f"num_samples: {num_samples} is not in 1..{self.model.library.paths.shape[0]}")
     self.sampler, self.num_samples, self.spacings = sampler, num_samples, tuple(spacings)
-    self.ddpm_steps, self.config, self.key = ddpm_steps, trajopt_config, jax.random.key(seed)
+    self.ddpm_steps = ddpm_steps or self.model_config.diffusion.ddpm_sample_steps
+    self.config, self.key = trajopt_config, jax.random.key(seed)
     self._solve = jax.jit(vmap_unless_single(self._plan_one, (None, 0, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None))(
         model, problems, key, n), static_argnums=3)

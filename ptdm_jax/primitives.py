@@ -22,7 +22,6 @@ from flax import struct
 from ptdm_jax import data as data_lib
 from ptdm_jax import robot as robot_lib
 
-NUM_WAYPOINTS = 64
 NUM_PRIMITIVES = 32
 BASE_DIMS = 4  # [x, y, cos, sin]: the channels primitives are clustered and matched on
 MIN_TASK_LENGTH = 1e-6  # m; floor of L so coincident start and goal bases stay finite

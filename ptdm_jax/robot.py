@@ -23,6 +23,7 @@ from ptdm_jax import geometry
 
 STATE_DIM = 10
 PATH_STATE_DIM = 11
+PATH_WAYPOINTS = 64  # waypoints of a path in the network's form (the expert's arc-length resampling)
 NUM_JOINTS = 7
 NUM_SPHERES = 12
 NUM_KEYPOINTS = 9

@@ -31,6 +31,7 @@ from tqdm import tqdm
 from ptdm_jax import clearance, data as data_lib, diffusion, features, learned, losses, primitives
 from ptdm_jax import scene as scene_lib
 from ptdm_jax.models import PTDMNetwork
+from ptdm_jax.models import network as network_lib
 
 MODES = ("ptdm", "ddpm")
 CONFIG_FILE, LIBRARY_FILE, METRICS_FILE = "config.json", "primitives.npz", "metrics.jsonl"
@@ -97,7 +98,7 @@ def load_data(config, workdir: str) -> tuple[Split, Split, primitives.PrimitiveL
   if not (os.path.isdir(directory) and data_lib.shard_files(directory)):
     if config.data.generate <= 0:
       raise ValueError(f"data.dir: {directory!r} holds no dataset shards; generate them with "
-                       f"`python -m envgen.generate --config={config.family} --out {directory}` "
+                       f"`python -m envgen.generate --config={config.family} --num 10000 --out {directory}` "
                        f"or set --config.data.generate=N")
     from envgen import generate  # the expert engine, only needed here
     engine = generate.Engine(config.family, generate.EngineConfig(batch=config.data.engine_batch),
@@ -185,7 +186,7 @@ def loss_fn(params, network, picked: Split, inputs, key, schedule, primitives_st
     # Every primitive is one branch: noised at t <= truncation, denoised towards the expert path.
     logits = network.apply(params, condition, method=PTDMNetwork.classify)
     num_branches = primitives_std.shape[0]
-    t = jax.random.randint(k_t, (batch,), 0, config.diffusion.truncate)
+    t = diffusion.sample_train_t(k_t, config.diffusion.truncate - 1, (batch,))
     noise = jax.random.normal(k_noise, (batch,) + primitives_std.shape)
     x_t = jax.vmap(jax.vmap(diffusion.q_sample, (None, 0, None, 0)), (None, None, 0, 0))(
         schedule, primitives_std, t, noise)
@@ -269,10 +270,7 @@ def step_keys(base_key: jax.Array, step: int) -> tuple[jax.Array, jax.Array]:
 
 
 def init_state(network, optimizer, config, mesh) -> TrainState:
-  n = config.num_points
-  dummy = (jnp.zeros((1, n, 3)), jnp.zeros((1, 18, 4)), jnp.zeros((1, 2, 11)), jnp.zeros((1, 64, 11)),
-           jnp.zeros((1,), jnp.int32))
-  params = jax.jit(network.init)(jax.random.key(config.seed), *dummy)
+  params = jax.jit(network.init)(jax.random.key(config.seed), *network_lib.init_inputs(config.num_points))
   state = TrainState(jnp.zeros((), jnp.int32), params, optimizer.init(params))
   return jax.device_put(state, NamedSharding(mesh, P()))
 

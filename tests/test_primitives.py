@@ -10,7 +10,7 @@ import pytest
 from ptdm_jax import primitives
 from ptdm_jax import robot
 
-M = primitives.NUM_WAYPOINTS
+M = robot.PATH_WAYPOINTS
 
 
 def _random_task(key, num_waypoints=M):
