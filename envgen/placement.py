@@ -48,11 +48,6 @@ def footprint(center, half, yaw, z_min, z_max, kind, mask=True) -> Footprints:
                     jnp.asarray(kind, jnp.int32), jnp.asarray(mask, bool))
 
 
-def stack_footprints(items: list[Footprints]) -> Footprints:
-  """Stacks single footprints into a padded set."""
-  return jax.tree.map(lambda *xs: jnp.stack(xs), *items)
-
-
 def empty_footprints(capacity: int) -> Footprints:
   """`capacity` masked slots."""
   z = jnp.zeros((capacity,), jnp.float32)

@@ -28,7 +28,8 @@ from ptdm_jax import benchmarking, metrics
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
 
-ALL_METHODS = ("ptdm", "ptdm-pspace", "ptdm-attention", "atdm", "ddpm", "classical", "ompl")
+# Every planner method, learned ones first (the order of the tables).
+ALL_METHODS = (*planner_lib.LEARNED_METHODS, *(m for m in planner_lib.METHODS if m not in planner_lib.LEARNED_METHODS))
 
 
 def make_planner(method: str, family: str, args) -> planner_lib.Planner:

@@ -39,10 +39,6 @@ class ClassicalConfig:
   smoothing_passes: int = 4
   trajopt: trajopt.TrajOptConfig = trajopt.TrajOptConfig()
 
-  @property
-  def num_candidates(self) -> int:
-    return self.num_base_paths * len(self.arm_seeds)
-
 
 def _descend(distance: jax.Array, cell: jax.Array, num_steps: int) -> jax.Array:
   """(num_steps + 1, 2) cells walked from `cell` down the geodesic field to its source (then staying)."""
@@ -70,7 +66,6 @@ def _smooth(path: jax.Array, passes: int) -> jax.Array:
 class BasePaths(NamedTuple):
   paths: jax.Array  # (P, M, 2) base xy from start to goal
   valid: jax.Array  # (P,) bool: a distinct route was found
-  shortest_length: jax.Array  # geodesic length of the shortest route (m), inf if unreachable
 
 
 def base_paths(base_grid: sdf_lib.SdfGrid, start_xy: jax.Array, goal_xy: jax.Array, config: ClassicalConfig,
@@ -107,7 +102,7 @@ def base_paths(base_grid: sdf_lib.SdfGrid, start_xy: jax.Array, goal_xy: jax.Arr
     via = jnp.array([flat // score.shape[1], flat % score.shape[1]])
     routes.append(route_through(via))
     valid.append(jnp.isfinite(shortest) & (gap.reshape(-1)[flat] >= config.min_separation))
-  return BasePaths(jnp.stack(routes), jnp.stack(valid), shortest)
+  return BasePaths(jnp.stack(routes), jnp.stack(valid))
 
 
 def headings(xy: jax.Array, start_yaw: jax.Array, goal_yaw: jax.Array) -> tuple[jax.Array, jax.Array]:

@@ -18,9 +18,6 @@ from ptdm_jax import scene as scene_lib
 from ptdm_jax import trajectory as traj_lib
 from ptdm_jax.models import PTDMNetwork
 
-SAMPLERS = ("ptdm", "ddpm", "atdm")
-
-
 @flax.struct.dataclass
 class LearnedModel:
   network: PTDMNetwork = flax.struct.field(pytree_node=False)

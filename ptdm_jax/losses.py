@@ -12,6 +12,7 @@ import jax.numpy as jnp
 from ptdm_jax import geometry
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
+from ptdm_jax import trajopt
 
 
 def focal_loss(logits: jax.Array, label: jax.Array, gamma: float = 2.0) -> jax.Array:
@@ -20,7 +21,8 @@ def focal_loss(logits: jax.Array, label: jax.Array, gamma: float = 2.0) -> jax.A
   return -((1.0 - jnp.exp(log_p)) ** gamma) * log_p
 
 
-def safe_loss(scene: scene_lib.Scene, states: jax.Array, arm_factor: float = 1.1, base_factor: float = 1.05,
+def safe_loss(scene: scene_lib.Scene, states: jax.Array, arm_factor: float = trajopt.TrajOptConfig.arm_clearance_factor,
+              base_factor: float = trajopt.TrajOptConfig.base_clearance_factor,
               robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> jax.Array:
   """Sum over collision points of ReLU(threshold - exact SDF), averaged over the path's states (N, 10).
 

@@ -2,8 +2,8 @@
 
 Used when the classical frontend's routes and arm seeds all fail (a narrow passage that needs the arm
 and base to move together, say). OMPL plans a holonomic geometric path, checked state by state on the
-exact scene geometry; the optimiser then makes it nonholonomic and dynamically feasible. OMPL is an
-optional dependency (`pip install ompl`): without it the fallback reports itself unavailable.
+exact scene geometry; the optimiser then makes it nonholonomic and dynamically feasible. OMPL comes with
+the package (pyproject.toml); on a platform without its wheel the fallback reports itself unavailable.
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ _free = jax.jit(lambda scene, state: jnp.min(jnp.stack(list(clearance.state_clea
 
 
 def plan_path(scene: scene_lib.Scene, start: np.ndarray, goal: np.ndarray, time_limit: float = 2.0,
-              num_points: int = robot_lib.PATH_WAYPOINTS, seed: int = 0, robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> np.ndarray | None:
+              num_points: int = robot_lib.PATH_WAYPOINTS, seed: int = 0,
+              robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> np.ndarray | None:
   """(num_points, 10) collision-free geometric path from start to goal, or None if none was found in time.
 
   The path is uniform in xy arc length; yaw in the returned path is OMPL's (callers replace it by the

@@ -11,8 +11,8 @@ array that vmaps cleanly across candidates and problems, evaluation is one fixed
 clamping three control points gives the zero end velocity and acceleration exactly, and the convex-hull
 property keeps joints inside their limits when the control points are. The jerk integral, which MINCO
 minimises in closed form, is here an exact sum over the piecewise-constant jerk of the cubic pieces.
-Time scaling uses one duration T (uniform knots); with ~20 pieces the control points redistribute
-themselves to form trapezoidal speed profiles.
+Time scaling uses one duration T (uniform knots); with 16 pieces (the optimiser's default) the control
+points redistribute themselves to form trapezoidal speed profiles.
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 One candidate's cost is written once (`objective`): jerk + time + smoothed penalties on the dynamic
 limits, joint limits, base clearance on the 2-D field, arm clearance on the 3-D grid and
 self-collision, plus an augmented-Lagrangian term that brings the final base position to the goal.
-`optimize` runs L-BFGS on all candidates of one problem at once (vmap), stops as soon as one
-candidate passes the acceptance test and keeps the shortest feasible one; vmap it again over problems.
+`optimize` runs L-BFGS on all candidates of one problem at once (vmap), stops once some candidate passes
+the acceptance test with a cost that improved by less than `converged_fraction` over the last check, and
+keeps the shortest feasible one; vmap it again over problems.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ class TrajOptConfig:
   num_pieces: int = 16
   samples_per_piece: int = 6  # penalty samples per spline piece
   check_samples_per_piece: int = 16  # denser samples for the acceptance test
-  max_iterations: int = 300  # one cost evaluation per candidate each (line-search trials included)
+  max_iterations: int = 300  # one cost evaluation per candidate each (line-search trials included), counted in
+  # blocks of check_every; each block also re-evaluates its starting point once
   check_every: int = 20  # iterations between acceptance tests and multiplier updates
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
@@ -144,7 +146,7 @@ def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target:
   """Constraint values at every sample of a trajectory, clearances on the grids.
 
   base_target: required planar base clearance (m); arm spheres need arm_factor * r + arm_margin;
-  self-collision clearances (`robot.self_clearances`) need self_margin.
+  self-collision clearances (`robot.self_clearances_of`) need self_margin.
   """
   motion, centres = motion_violations(samples, self_margin, robot)
   base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot,
@@ -331,7 +333,7 @@ class Result(NamedTuple):
   # self-overlap and, where they were measured (see `assess_all`), clearances
   best: jax.Array
   success: jax.Array  # bool: some candidate passed
-  iterations: jax.Array  # solver iterations run (one cost evaluation per candidate each)
+  iterations: jax.Array  # solver iterations run (each check block also re-evaluates its starting point once)
 
 
 class _Search(NamedTuple):
@@ -391,7 +393,7 @@ def _search_step(search: _Search, value: jax.Array, grad: jax.Array, config: Tra
 
 def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
              config: TrajOptConfig = TrajOptConfig()) -> Result:
-  """Optimises C candidates of one problem together; stops once any passes the acceptance test.
+  """Optimises C candidates of one problem together; stops once a feasible one has converged (see module).
 
   `params` and `candidates` carry a leading candidate axis. Jit with `config` static; vmap over problems.
   """

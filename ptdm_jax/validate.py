@@ -250,7 +250,6 @@ class _Layout:
   box: np.ndarray  # (NB,) geom ids
   sphere: np.ndarray  # (NS,)
   cylinder_squares: np.ndarray  # (NC, S) geom ids, S = sides / 4
-  arm_spheres: np.ndarray  # (12,)
   base: int  # pose-only native cylinder geom of the base
   # Contact indices: single contacts that count alone, and groups of S that count when all hit.
   scene_single: np.ndarray  # (P,) arm sphere vs box / obstacle sphere
@@ -322,7 +321,7 @@ def _layout(m: mujoco.MjModel, capacity: tuple[int, int, int], robot: robot_lib.
                  for k in range(robot.first_chassis_checked_sphere, len(robot.sphere_radius))]
   width = len(squares)
   return _Layout(
-      box=box, sphere=sphere, cylinder_squares=cyl, arm_spheres=arm, base=geom("base_cylinder"),
+      box=box, sphere=sphere, cylinder_squares=cyl, base=geom("base_cylinder"),
       scene_single=pick(single_pairs), scene_single_slot=np.array([o for _, o in single_pairs], np.int32),
       scene_group=pick([p for g in groups for p in g]).reshape(-1, width),
       scene_group_slot=np.array(group_slot, np.int32),
@@ -635,10 +634,6 @@ def check_states(scene: scene_lib.Scene, states, robot: robot_lib.RobotSpec = ro
   return referee.check(scene, states)
 
 
-def collision_free(scene: scene_lib.Scene, states, robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> np.ndarray:
-  """True where a state is free of both scene and self-collision."""
-  scene_hit, self_hit = check_states(scene, states, robot)
-  return ~(scene_hit | self_hit)
 
 
 def benchmark_referee(num_states: int = 4096, scene: scene_lib.Scene | None = None, repeats: int = 3,

@@ -8,9 +8,9 @@ test session's persistent JAX compilation cache, so programs other tests compile
 import os
 import shutil
 import sys
-import tempfile
 import time
 
+import jax
 import pytest
 
 nbformat = pytest.importorskip("nbformat")
@@ -25,12 +25,12 @@ CELL_TIMEOUT_S = 900
 def test_notebook_runs_in_the_small_setting(tmp_path, monkeypatch):
   copy = tmp_path / "explore.ipynb"
   shutil.copy(NOTEBOOK, copy)
-  cache = os.environ.get("PTDM_JAX_CACHE", os.path.join(tempfile.gettempdir(), "ptdm_jax_test_cache"))
   monkeypatch.setenv("PTDM_NOTEBOOK_SMALL", "1")
   monkeypatch.setenv("PTDM_NOTEBOOK_WORKDIR", str(tmp_path / "work"))
-  monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", cache)
-  monkeypatch.setenv("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
-  monkeypatch.setenv("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
+  # The kernel shares the test session's compilation cache (set up in conftest.py).
+  for option in ("jax_compilation_cache_dir", "jax_persistent_cache_min_compile_time_secs",
+                 "jax_persistent_cache_min_entry_size_bytes"):
+    monkeypatch.setenv(option.upper(), str(getattr(jax.config, option)))
   # The kernel imports the package from the working folder even where it is not installed.
   monkeypatch.setenv("PYTHONPATH", os.pathsep.join([ROOT] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
 

@@ -57,7 +57,7 @@ class DiTBlock(nn.Module):
 class PTDMNetwork(nn.Module):
   """See the module docstring; `__call__` runs every part once (for `init`)."""
   encoder: str = "kse"
-  d_model: int = 256
+  d_model: int = 128
   num_heads: int = 8
   point_stages: tuple[tuple[int, int], ...] = ((64, 8), (64, 8))
   fusion_layers: int = 1

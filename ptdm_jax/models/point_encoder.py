@@ -44,7 +44,7 @@ class PointEncoder(nn.Module):
   d_model: int
   num_heads: int
   stages: tuple[tuple[int, int], ...]
-  grid_size: float = 0.05
+  grid_size: float = 0.05  # Z-order cell in input units (0.25 m of world after network.POSITION_SCALE)
   depth: int = 1  # blocks per stage
   dropout: float = 0.0
 
