@@ -14,8 +14,9 @@ from flax import struct
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 
-DEFAULT_SHAPE = (100, 100, 16)
 DEFAULT_RESOLUTION = 0.1
+# Cells covering the default room; every planner builds grids of this shape (one compiled program).
+DEFAULT_SHAPE = tuple(round((hi - lo) / DEFAULT_RESOLUTION) for lo, hi in zip(scene_lib.ROOM_MIN, scene_lib.ROOM_MAX))
 _CORNERS = {d: np.array([[(c >> k) & 1 for k in range(d)] for c in range(2**d)]) for d in (2, 3)}
 
 

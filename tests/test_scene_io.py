@@ -123,6 +123,7 @@ SCENE_CASES = [
     ("text radius", _set(["spheres", 0, "radius"], "big"), r"spheres\[0\].radius: expected a number"),
     ("boxes not a list", _set(["boxes"], {"center": [0, 0, 0]}), "boxes: expected a list"),
     ("inverted bounds", _set(["bounds", "max"], [5, 5, -1]), "bounds: min"),
+    ("room too big", _set(["bounds", "max"], [7, 5, 1.6]), r"bounds: the room spans \[12.0, 10.0, 1.6\] m"),
     ("nothing in it", lambda d: {"format": "ptdm-scene/1"}, "scene: no boxes"),
     ("bad mesh pose", _set(["meshes"], [{"file": "a.obj", "pose": [[1, 0, 0]]}]), r"meshes\[0\].pose"),
 ]
