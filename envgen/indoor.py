@@ -181,7 +181,7 @@ def _wall_parts(layout: Layout, config: IndoorConfig):
   return jax.vmap(one)(*layout)
 
 
-def _outer_faces(config: IndoorConfig, lo: jax.Array, hi: jax.Array):
+def _outer_faces(lo: jax.Array, hi: jax.Array):
   """The four inner faces of the room walls: (p0 (4, 2), tangent, inward normal, length, mask)."""
   p0 = jnp.stack([lo, jnp.stack([hi[0], lo[1]]), jnp.stack([lo[0], hi[1]]), lo])
   tangent = jnp.array([[0.0, 1.0], [0.0, 1.0], [1.0, 0.0], [1.0, 0.0]])
@@ -388,7 +388,7 @@ def generate_indoor(key: jax.Array, config: IndoorConfig) -> scene_lib.Scene:
   layout = sample_layout(draws["layout"], config)
   (wb_center, wb_size, wb_yaw, wb_mask), wall_fps, wall_faces = _wall_parts(layout, config)
   faces = tuple(jnp.concatenate([a, b.reshape((-1,) + b.shape[2:])])
-                for a, b in zip(_outer_faces(config, lo, hi), wall_faces))
+                for a, b in zip(_outer_faces(lo, hi), wall_faces))
   inner_fps = jax.tree.map(lambda x: x.reshape((-1,) + x.shape[2:]), wall_fps)
   num_slots = sum(getattr(config, field)[1] for *_, field in _PIECES)
   fixed = jax.tree.map(lambda a, b: jnp.concatenate([a, b]),

@@ -90,7 +90,6 @@ BASE_BIT = 4
 # Where masked slots are parked (m) and their size: far from anything, small but not degenerate.
 _PARK_POS = (0.0, 0.0, -1.0e3)
 _PARK_SIZE = 0.01
-_FAR = 1.0e3
 # States per compiled call: padded up to a power of two between these.
 MIN_CHUNK, MAX_CHUNK = 64, 4096
 
@@ -461,7 +460,7 @@ class Referee:
         fields.cylinder_radius * corner, fields.cylinder_half_height)
 
     def nearest(bound, mask, k):
-      bound = jnp.where(mask, bound, _FAR)
+      bound = jnp.where(mask, bound, scene_lib.FAR)
       k = min(k, bound.shape[0])
       neg, index = jax.lax.top_k(-bound, k)
       return index, -neg <= 0.0, jnp.sum(bound <= 0.0) > k
