@@ -55,6 +55,21 @@ def test_keypoints_are_fk_joints_with_features():
   np.testing.assert_allclose(task, np.concatenate([kse[0], kse[1]]), atol=1e-6)
 
 
+def test_self_clearance_pair_gaps_are_surface_distances():
+  """The one-product pair differences of `self_clearances` against a plain loop over the pairs."""
+  limits = np.asarray(robot.DDMOMA.joint_limits)
+  rng = np.random.default_rng(4)
+  pairs = robot.DDMOMA.self_collision_pairs
+  radii = np.asarray(robot.sphere_radii())
+  for _ in range(20):
+    state = np.concatenate([rng.uniform(-3, 3, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-limits, limits)])
+    gaps, chassis = robot.self_clearances(jnp.asarray(state, jnp.float32))
+    centres = np.asarray(robot.sphere_centres(jnp.asarray(state, jnp.float32)), np.float64)
+    expected = [np.linalg.norm(centres[i] - centres[j]) - radii[i] - radii[j] for i, j in pairs]
+    np.testing.assert_allclose(np.asarray(gaps), expected, atol=1e-5)
+    assert chassis.shape == (12 - robot.DDMOMA.first_chassis_checked_sphere,)
+
+
 def test_path_form_round_trip():
   states = robot.random_states(jax.random.key(2), 100)
   path = jax.vmap(robot.to_path_form)(states)
