@@ -154,7 +154,7 @@ class LearnedMethod(Method):
     if not 1 <= num_samples <= self.model.library.paths.shape[0]:
       raise ValueError(f"num_samples: {num_samples} is not in 1..{self.model.library.paths.shape[0]}")
     self.sampler, self.num_samples, self.spacings = sampler, num_samples, tuple(spacings)
-    self.ddpm_steps = ddpm_steps or self.model_config.diffusion.ddpm_sample_steps
+    self.ddpm_steps = self.model_config.diffusion.ddpm_sample_steps if ddpm_steps is None else ddpm_steps
     self.config, self.key = trajopt_config, jax.random.key(seed)
     self._solve = jax.jit(vmap_unless_single(self._plan_one, (None, 0, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None))(

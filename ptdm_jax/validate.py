@@ -633,8 +633,6 @@ def check_states(scene: scene_lib.Scene, states, robot: robot_lib.RobotSpec = ro
   return referee.check(scene, states)
 
 
-
-
 def benchmark_referee(num_states: int = 4096, scene: scene_lib.Scene | None = None, repeats: int = 3,
                       seed: int = 0, sides: int = DEFAULT_SIDES, candidates: tuple[int, int] = DEFAULT_CANDIDATES,
                       verbose: bool = True) -> float:
