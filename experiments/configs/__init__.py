@@ -5,6 +5,8 @@ A name is a family (one module here) optionally followed by variants, `family:va
   cpu        a small model that trains on a 2-core CPU in under an hour (no GPU at hand)
   pspace     the Pspace ablation encoder      attention  the Attention ablation encoder
   ddpm       the vanilla DDPM baseline (Gaussian start, full schedule)
+  recon      reconstruction and focal losses only, no geometric losses (better planners from a few thousand
+             samples: results/train_ablation_cpu_s13/)
 """
 
 from __future__ import annotations
@@ -29,8 +31,13 @@ def _ddpm(c):
   return c
 
 
+def _recon(c):
+  c.loss.safe = c.loss.smooth = c.loss.uniform = 0.0
+  return c
+
+
 VARIANTS = {"smoke": base.smoke, "cpu": base.cpu, "pspace": _encoder("pspace"), "attention": _encoder("attention"),
-            "ddpm": _ddpm}
+            "ddpm": _ddpm, "recon": _recon}
 
 
 def names() -> list[str]:
