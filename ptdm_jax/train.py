@@ -197,8 +197,6 @@ def loss_fn(params, network, picked: Split, inputs, key, schedule, primitives_st
     recon = jnp.mean((x0_true - picked.target) ** 2)
     geo_total, parts = geo(x0, picked.target, picked.scenes, picked.start, picked.goal, normaliser, weights)
     probs = jax.nn.softmax(logits)
-    if not w.geo_trains_classifier:  # the focal loss alone trains the classifier
-      probs = jax.lax.stop_gradient(probs)
     expected_geo = jnp.mean(expected_over_primitives(probs, geo_total))
     parts = {k: jnp.mean(expected_over_primitives(probs, v)) for k, v in parts.items()}
     focal = jnp.mean(jax.vmap(losses.focal_loss, (0, 0, None))(logits, picked.label, w.focal_gamma))

@@ -45,7 +45,6 @@ def get_config(family: str = "cuboids") -> ml_collections.ConfigDict:
   c.loss.safe = 50.0
   c.loss.smooth = 0.1
   c.loss.uniform = 20.0
-  c.loss.geo_trains_classifier = True  # the expected geometric loss also trains the classifier (paper)
   c.loss.safe_stride = 1  # the safe loss reads every n-th path state
   c.loss.focal = 1.0
   c.loss.focal_gamma = 2.0
