@@ -81,6 +81,17 @@ def test_train_step_compiles_once(smoke_run):
   assert int(state.step) == 3
 
 
+def test_config_variants_compose_and_bad_names_list_the_valid_ones():
+  from experiments import configs
+  assert all(configs.get(name) is not None for name in configs.names())
+  base, small = configs.get("cuboids"), configs.get("cuboids:cpu:recon")
+  assert (small.model.d_model, small.num_points) == (configs.get("cuboids:cpu").model.d_model, 1024)
+  assert (small.loss.safe, small.loss.smooth, small.loss.uniform) == (0.0, 0.0, 0.0)
+  assert (small.loss.recon, small.loss.focal) == (base.loss.recon, base.loss.focal) and base.loss.safe == 50.0
+  with pytest.raises(ValueError, match="variants"):
+    configs.get("cuboids:fast")
+
+
 def test_focal_loss_matches_its_formula():
   logits = jnp.array([1.0, -0.5, 2.0, 0.3])
   p = np.exp(logits) / np.sum(np.exp(logits))
