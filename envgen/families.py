@@ -30,6 +30,7 @@ from flax import struct
 from envgen import indoor
 from envgen import placement
 from ptdm_jax import scene as scene_lib
+from ptdm_jax import sdf as sdf_lib
 
 ROOM_MIN = scene_lib.ROOM_MIN
 ROOM_MAX = scene_lib.ROOM_MAX
@@ -236,6 +237,7 @@ _GENERATORS = {CuboidsConfig: generate_cuboids, MixedConfig: generate_mixed,
 
 def generate(key: jax.Array, config) -> scene_lib.Scene:
   """One scene of the config's family, deterministic in `key` (a typed or raw PRNG key)."""
+  sdf_lib.check_room_fits(config.bounds_min, config.bounds_max)  # static bounds: checked once per trace
   return _GENERATORS[type(config)](key, config)
 
 

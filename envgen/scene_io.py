@@ -225,11 +225,7 @@ def scene_file_from_dict(data, capacity=None, base_dir: str | os.PathLike = ".")
   bounds_max = _vector(_require(bounds, "max", "bounds"), 3, "bounds.max")
   if not all(lo < hi for lo, hi in zip(bounds_min, bounds_max)):
     raise ValueError(f"bounds: min {bounds_min} must be below max {bounds_max} on every axis")
-  covered = [n * sdf_lib.DEFAULT_RESOLUTION for n in sdf_lib.DEFAULT_SHAPE]
-  if any(hi - lo > c + 1e-6 for lo, hi, c in zip(bounds_min, bounds_max, covered)):
-    # The planners' distance grids start at bounds.min and have a fixed shape: a larger room would be cut off.
-    raise ValueError(f"bounds: the room spans {[round(hi - lo, 3) for lo, hi in zip(bounds_min, bounds_max)]} m; "
-                     f"the distance grids cover at most {covered} m")
+  sdf_lib.check_room_fits(bounds_min, bounds_max)
 
   boxes, spheres, cylinders = [], [], []
   for i, raw in enumerate(_list(data, "boxes")):

@@ -27,6 +27,7 @@ PATH_WAYPOINTS = 64  # waypoints of a path in the network's form (the expert's a
 NUM_JOINTS = 7
 NUM_SPHERES = 12
 NUM_KEYPOINTS = 9
+KEYPOINT_DIM = 4  # a keypoint row: [x, y, z, feature]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -29,6 +29,16 @@ class SdfGrid:
   resolution: jax.Array  # scalar cell edge (m)
 
 
+def check_room_fits(bounds_min, bounds_max, shape: tuple[int, ...] = DEFAULT_SHAPE,
+                    resolution: float = DEFAULT_RESOLUTION) -> None:
+  """Raises ValueError when a room is larger than the grids the planners build (they start at `bounds_min` and
+  have a fixed shape, so a larger room would be cut off without a word)."""
+  spans = [round(float(hi) - float(lo), 3) for lo, hi in zip(bounds_min, bounds_max)]
+  covered = [round(n * resolution, 3) for n in shape]
+  if any(span > c + 1e-6 for span, c in zip(spans, covered)):
+    raise ValueError(f"bounds: the room spans {spans} m; the distance grids cover at most {covered} m")
+
+
 def cell_centres(bounds_min: jax.Array, shape: tuple[int, ...], resolution: float) -> jax.Array:
   """(*shape, d) coordinates of the cell centres of a grid whose corner is `bounds_min`."""
   axes = [bounds_min[i] + (jnp.arange(n) + 0.5) * resolution for i, n in enumerate(shape)]

@@ -48,6 +48,14 @@ def test_registry_lists_valid_names_and_configs_round_trip():
     assert families.from_config_dict(as_dict).num_candidates == 3
 
 
+@pytest.mark.parametrize("name", families.FAMILIES)
+def test_a_room_larger_than_the_grids_is_refused(name):
+  """The planners' grids have a fixed shape: a family config with larger bounds must fail, not be cut off."""
+  config = dataclasses.replace(families.family_config(name), bounds_max=(7.0, 5.0, 1.6))
+  with pytest.raises(ValueError, match=r"spans \[12.0, 10.0, 1.6\] m"):
+    families.generate(jax.random.key(0), config)
+
+
 def test_numeric_knobs_are_traced_and_counts_static():
   """Changing a range reuses the compiled generator; it still takes effect."""
   config = families.family_config("mixed")

@@ -85,7 +85,8 @@ def test_config_variants_compose_and_bad_names_list_the_valid_ones():
   from experiments import configs
   assert all(configs.get(name) is not None for name in configs.names())
   base, small = configs.get("cuboids"), configs.get("cuboids:cpu:recon")
-  assert (small.model.d_model, small.num_points) == (configs.get("cuboids:cpu").model.d_model, 1024)
+  cpu = configs.get("cuboids:cpu")
+  assert (small.model.d_model, small.num_points) == (cpu.model.d_model, cpu.num_points)
   assert (small.loss.safe, small.loss.smooth, small.loss.uniform) == (0.0, 0.0, 0.0)
   assert (small.loss.recon, small.loss.focal) == (base.loss.recon, base.loss.focal) and base.loss.safe == 50.0
   with pytest.raises(ValueError, match="variants"):

@@ -67,7 +67,7 @@ def test_self_clearance_pair_gaps_are_surface_distances():
     centres = np.asarray(robot.sphere_centres(jnp.asarray(state, jnp.float32)), np.float64)
     expected = [np.linalg.norm(centres[i] - centres[j]) - radii[i] - radii[j] for i, j in pairs]
     np.testing.assert_allclose(np.asarray(gaps), expected, atol=1e-5)
-    assert chassis.shape == (12 - robot.DDMOMA.first_chassis_checked_sphere,)
+    assert chassis.shape == (len(radii) - robot.DDMOMA.first_chassis_checked_sphere,)
 
 
 def test_path_form_round_trip():

@@ -23,14 +23,13 @@ from ptdm_jax.models.point_encoder import PointEncoder
 
 ENCODERS = ("kse", "pspace", "attention")
 NUM_TASK_KEYPOINTS = 2 * robot_lib.NUM_KEYPOINTS
-KEYPOINT_DIM = 4  # [x, y, z, feature] (robot.keypoints)
 # Rooms are ~10 m across: coordinates enter the network scaled to about [-1, 1].
 POSITION_SCALE = 0.2
 
 
 def init_inputs(num_points: int) -> tuple[jnp.ndarray, ...]:
   """Zero inputs of batch one for `PTDMNetwork.init`: points, keypoints, boundary rows, x_t and t."""
-  return (jnp.zeros((1, num_points, 3)), jnp.zeros((1, NUM_TASK_KEYPOINTS, KEYPOINT_DIM)),
+  return (jnp.zeros((1, num_points, 3)), jnp.zeros((1, NUM_TASK_KEYPOINTS, robot_lib.KEYPOINT_DIM)),
           jnp.zeros((1, 2, robot_lib.PATH_STATE_DIM)),
           jnp.zeros((1, robot_lib.PATH_WAYPOINTS, robot_lib.PATH_STATE_DIM)), jnp.zeros((1,), jnp.int32))
 
