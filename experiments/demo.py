@@ -1,5 +1,6 @@
 """Demo on built-in problems: one held-out problem per scene family, planned by PTDM with the family's
-shipped checkpoint (assets/checkpoints/<family>), or by the classical planner where none is shipped.
+shipped checkpoint (assets/checkpoints/<family>), or by the classical planner where none is shipped or where
+PTDM finds no trajectory (the output says which planner made each plan).
 
   python -m experiments.demo [--out demo_out] [--method auto|ptdm|classical]
 
@@ -36,8 +37,19 @@ def draw(ax, problem, plan):
   ax.plot(*problem.start[:2], "go", ms=8)
   ax.plot(*problem.goal[:2], "r*", ms=12)
   verdict = f"{plan.duration_s:.1f} s, {plan.plan_time_ms:.0f} ms" if plan.success else "failed"
-  ax.set_title(f"{problem.extra['family']}: {verdict}")
+  ax.set_title(f"{problem.extra['family']} ({plan.method}): {verdict}")
   ax.set_aspect("equal")
+
+
+def timed_plan(planner, problem):
+  """The plan of one problem; the first call compiles for this scene capacity, the second is timed."""
+  planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])
+  return planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])[0]
+
+
+def status(plan) -> str:
+  verdict = f"success, {plan.duration_s:.2f} s trajectory" if plan.success else f"failed ({plan.info.get('failure')})"
+  return f"{verdict}, planned in {plan.plan_time_ms:.0f} ms"
 
 
 def main(argv=None) -> int:
@@ -49,7 +61,7 @@ def main(argv=None) -> int:
   os.makedirs(args.out, exist_ok=True)
   print(f"device: {benchmarking.device_name()}", file=sys.stderr)
   names = args.families.split(",")
-  planners = {}
+  planners, fallbacks = {}, {}
   for name in names:
     shipped = os.path.isdir(planner_lib.shipped_checkpoint("ptdm", name))
     method = "ptdm" if args.method == "ptdm" or (args.method == "auto" and shipped) else "classical"
@@ -57,19 +69,20 @@ def main(argv=None) -> int:
       print(f"{name}: no shipped PTDM checkpoint in assets/checkpoints/{name}; using the classical planner",
             file=sys.stderr)
     planners[name] = planner_lib.Planner(method, family=name) if method == "ptdm" else planner_lib.Planner(method)
+    if method == "ptdm" and args.method == "auto":  # a failed PTDM plan is re-planned classically, and said so
+      fallbacks[name] = planner_lib.Planner("classical")
   problems = [heldout.heldout_problems(name, 1)[0] for name in names]
   scene_io.write_problems(os.path.join(args.out, "problems.jsonl"), problems)
   fig, axes = plt.subplots(1, len(problems), figsize=(5 * len(problems), 5), squeeze=False)
   with open(os.path.join(args.out, "plans.jsonl"), "w") as f:
     for ax, problem, name in zip(axes[0], problems, names):
-      planner = planners[name]
-      # The first call compiles for this scene capacity; the second is the timed plan reported.
-      planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])
-      plan = planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])[0]
+      plan = timed_plan(planners[name], problem)
+      if not plan.success and name in fallbacks:
+        print(f"{problem.id} ({plan.method}): {status(plan)}; re-planning with the classical planner", file=sys.stderr)
+        plan = timed_plan(fallbacks[name], problem)
       f.write(json.dumps(plan.to_json()) + "\n")
       draw(ax, problem, plan)
-      status = f"success, {plan.duration_s:.2f} s trajectory" if plan.success else f"failed ({plan.info.get('failure')})"
-      print(f"{problem.id} ({plan.method}): {status}, planned in {plan.plan_time_ms:.0f} ms", file=sys.stderr)
+      print(f"{problem.id} ({plan.method}): {status(plan)}", file=sys.stderr)
   fig.tight_layout()
   fig.savefig(os.path.join(args.out, "plans.png"), dpi=80)
   print(f"wrote {args.out}/problems.jsonl, plans.jsonl, plans.png", file=sys.stderr)
