@@ -2,7 +2,7 @@
 shipped checkpoint (assets/checkpoints/<family>), or by the classical planner where none is shipped or where
 PTDM finds no trajectory (the output says which planner made each plan).
 
-  python -m experiments.demo [--out demo_out] [--method auto|ptdm|classical]
+  python -m experiments.demo [--out demo_out] [--method auto|ptdm|classical] [--families cuboids] [--num 1]
 
 Writes the problems, the plans (design.md formats) and a top-view picture of each plan to --out.
 """
@@ -57,7 +57,10 @@ def main(argv=None) -> int:
   parser.add_argument("--out", default="demo_out")
   parser.add_argument("--families", default=",".join(families.FAMILIES))
   parser.add_argument("--method", default="auto", choices=("auto", "ptdm", "classical"))
+  parser.add_argument("--num", type=int, default=1, help="held-out problems per family (the first ones)")
   args = parser.parse_args(argv)
+  if args.num < 1:
+    parser.error(f"--num: expected a positive count, got {args.num}")
   os.makedirs(args.out, exist_ok=True)
   print(f"device: {benchmarking.device_name()}", file=sys.stderr)
   names = args.families.split(",")
@@ -71,11 +74,12 @@ def main(argv=None) -> int:
     planners[name] = planner_lib.Planner(method, family=name) if method == "ptdm" else planner_lib.Planner(method)
     if method == "ptdm" and args.method == "auto":  # a failed PTDM plan is re-planned classically, and said so
       fallbacks[name] = planner_lib.Planner("classical")
-  problems = [heldout.heldout_problems(name, 1)[0] for name in names]
-  scene_io.write_problems(os.path.join(args.out, "problems.jsonl"), problems)
-  fig, axes = plt.subplots(1, len(problems), figsize=(5 * len(problems), 5), squeeze=False)
+  problems = [(name, p) for name in names for p in heldout.heldout_problems(name, args.num)]
+  scene_io.write_problems(os.path.join(args.out, "problems.jsonl"), [p for _, p in problems])
+  rows, cols = (1, len(names)) if args.num == 1 else (len(names), args.num)  # a row per family, or one row
+  fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 5 * rows), squeeze=False)
   with open(os.path.join(args.out, "plans.jsonl"), "w") as f:
-    for ax, problem, name in zip(axes[0], problems, names):
+    for ax, (name, problem) in zip(axes.ravel(), problems):
       plan = timed_plan(planners[name], problem)
       if not plan.success and name in fallbacks:
         print(f"{problem.id} ({plan.method}): {status(plan)}; re-planning with the classical planner", file=sys.stderr)
