@@ -25,11 +25,18 @@ try:
 except ImportError:  # the fallback is optional
   AVAILABLE = False
 
+# OMPL's samplers draw their seeds from one process-wide generator, which takes a seed only before its first
+# use (and ignores 0): seeded once here, the samples repeat from run to run (where a time limit cuts a search
+# can still differ).
+SEED = 1
+if AVAILABLE:
+  ou.RNG.setSeed(SEED)
+
 _free = jax.jit(lambda scene, state: jnp.min(jnp.stack(list(clearance.state_clearances(scene, state)))))
 
 
 def plan_path(scene: scene_lib.Scene, start: np.ndarray, goal: np.ndarray, time_limit: float = 2.0,
-              num_points: int = robot_lib.PATH_WAYPOINTS, seed: int = 0,
+              num_points: int = robot_lib.PATH_WAYPOINTS,
               robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> np.ndarray | None:
   """(num_points, 10) collision-free geometric path from start to goal, or None if none was found in time.
 
@@ -38,7 +45,6 @@ def plan_path(scene: scene_lib.Scene, start: np.ndarray, goal: np.ndarray, time_
   """
   if not AVAILABLE:
     raise RuntimeError("ompl: the OMPL Python package is not installed (pip install ompl)")
-  ou.RNG.setSeed(seed)
   ou.setLogLevel(ou.LOG_WARN)
   space = ob.RealVectorStateSpace(robot_lib.STATE_DIM)
   bounds = ob.RealVectorBounds(robot_lib.STATE_DIM)
