@@ -108,12 +108,16 @@ def lookup(grid: SdfGrid, point: jax.Array) -> jax.Array:
   index = jnp.clip((point - grid.origin) / grid.resolution, 0.0, shape - 1.0)
   lower = jnp.clip(jnp.floor(index), 0, shape - 2).astype(jnp.int32)
   frac = index - lower
-  corners = jnp.asarray(_CORNERS[dims])  # (2^d, d) of 0/1
-  weights = jnp.prod(jnp.where(corners == 1, frac, 1.0 - frac), axis=-1)
+  corners = jnp.asarray(_CORNERS[dims])  # (2^d, d) of 0/1; corner c's bit k is its offset along axis k
   # One gather of all corners through flat indices.
   strides = jnp.asarray(np.cumprod((1,) + grid.values.shape[:0:-1])[::-1].copy(), jnp.int32)
-  flat = jnp.sum((lower + corners) * strides, axis=-1)
-  return jnp.dot(weights, grid.values.reshape(-1)[flat])
+  values = grid.values.reshape(-1)[jnp.sum((lower + corners) * strides, axis=-1)]
+  # Nested lerps, the highest axis first (it splits the corners into halves): the same value as the weighted
+  # sum of corners, with a gradient 3x cheaper than that of the weights' products (CPU, session 14).
+  for k in reversed(range(dims)):
+    half = values.shape[0] // 2
+    values = values[:half] + frac[k] * (values[half:] - values[:half])
+  return values[0]
 
 
 def lookup_many(grid: SdfGrid, points: jax.Array) -> jax.Array:
