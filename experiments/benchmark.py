@@ -96,6 +96,8 @@ def plot(result: dict, prefix: str) -> list[str]:
     for ax in axes:
       if ax.lines or ax.patches:
         ax.legend(fontsize=6)
+      else:  # say why a panel is empty rather than leave bare axes
+        ax.text(0.5, 0.5, "not measured in this run", ha="center", va="center", transform=ax.transAxes)
     fig.suptitle(result["device"], fontsize=8)
     fig.tight_layout()
     fig.savefig(prefix + name, dpi=110)
@@ -119,6 +121,8 @@ def plot(result: dict, prefix: str) -> list[str]:
   width = 0.8 / len(encoders)
   for i, enc in enumerate(encoders):
     rows = [result["families"][f].get(enc, {}) for f in families]
+    if not any("success_rate" in r for r in rows):
+      continue  # skipped everywhere (no checkpoint): no empty legend entry
     x = np.arange(len(families)) + i * width
     axes[0].bar(x, [100 * r.get("success_rate", np.nan) for r in rows], width, label=enc)
     axes[1].bar(x, [r.get("planning_ratio") or np.nan for r in rows], width, label=enc)
