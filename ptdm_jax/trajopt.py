@@ -36,6 +36,10 @@ class TrajOptConfig:
   check_every: int = 20  # iterations between acceptance tests and multiplier updates
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
+  # Screening: after `screen_iterations`, only the `survivors` candidates of least cost run on; 0 keeps all.
+  # Each evaluation costs about linearly in candidates on a CPU.
+  survivors: int = 0
+  screen_iterations: int = 20
   lbfgs_memory: int = 10
   armijo: float = 1e-4  # sufficient-decrease fraction of the line search
   # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
@@ -349,6 +353,20 @@ class _Search(NamedTuple):
   rho: jax.Array  # (m,) 1 / (s . y); 0 marks an empty slot
 
 
+class _Progress(NamedTuple):
+  """The optimiser's loop state: every field but `iteration` has a leading candidate axis."""
+
+  search: _Search
+  multiplier: jax.Array  # (C, 2) of the final-xy equality
+  penalty: jax.Array  # (C,)
+  iteration: jax.Array
+  assessment: Assessment  # of the latest check
+  converged: jax.Array  # (C,) bool: the cost fell by less than `converged_fraction` over the latest block
+  cost: jax.Array  # (C,) at the end of the latest block
+
+  per_candidate = ("search", "multiplier", "penalty", "assessment", "converged", "cost")
+
+
 def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
   """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length."""
   q, alphas = grad, []
@@ -396,6 +414,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   """Optimises C candidates of one problem together; stops once a feasible one has converged (see module).
 
   `params` and `candidates` carry a leading candidate axis. Jit with `config` static; vmap over problems.
+  With `config.survivors`, the candidates screened out keep their variables and assessment of the screen.
   """
   num_candidates = candidates.goal_yaw.shape[0]
   _, unravel = jax.flatten_util.ravel_pytree(jax.tree.map(lambda a: a[0], params))
@@ -406,11 +425,6 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
   value_and_grad_all = jax.vmap(value_and_grad)
   step_all = jax.vmap(_search_step, (0, 0, 0, None))
-
-  def iterate(search, multiplier, penalty):
-    trial = search.x + search.step[:, None] * search.direction
-    value, grad = value_and_grad_all(trial, multiplier, penalty, candidates)
-    return step_all(search, value, grad, config)
 
   def restart(search):
     """Marks the point for re-evaluation under new multipliers (the memory carries over): the next iteration
@@ -423,47 +437,48 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     traj = build_trajectory(unravel(x), candidate, problem)
     return traj_lib.final_xy(traj, intervals) - problem.goal[:2]
 
-  def residuals(x):
-    return jax.vmap(final_residual, (0, 0, None))(x, candidates, config.num_pieces * config.samples_per_piece)
-
-  def project(x):
+  def project(x, candidate):
     """Minimum-norm Gauss-Newton steps x <- x - J^T (J J^T)^-1 r on the final-xy residual r(x)."""
-    def one(x, candidate):
-      # On the acceptance test's samples, so the goal error it measures is the one driven to zero.
-      residual = lambda v: final_residual(v, candidate, config.num_pieces * config.check_samples_per_piece)
-      for _ in range(config.goal_projection_steps):
-        r, jac = residual(x), jax.jacrev(residual)(x)
-        x = x - jac.T @ jnp.linalg.solve(jac @ jac.T + 1e-9 * jnp.eye(2), r)
-      return x
-    return jax.vmap(one)(x, candidates)
+    # On the acceptance test's samples, so the goal error it measures is the one driven to zero.
+    residual = lambda v: final_residual(v, candidate, config.num_pieces * config.check_samples_per_piece)
+    for _ in range(config.goal_projection_steps):
+      r, jac = residual(x), jax.jacrev(residual)(x)
+      x = x - jac.T @ jnp.linalg.solve(jac @ jac.T + 1e-9 * jnp.eye(2), r)
+    return x
 
-  def body(carry):
-    search, multiplier, penalty, iteration, _, _ = carry
+  def run(state: _Progress, candidates: Candidate, limit: int) -> _Progress:
+    """Check blocks until some feasible candidate has converged or `limit` iterations have run."""
+    def body(state):
+      search, multiplier, penalty = state.search, state.multiplier, state.penalty
 
-    def block(i, state):  # iteration 0 re-evaluates x (see `restart`): its cost is the block's starting cost
-      search, start_cost = state
-      search = iterate(search, multiplier, penalty)
-      return search, jnp.where(i == 0, search.value, start_cost)
+      def block(i, carry):  # iteration 0 re-evaluates x (see `restart`): its cost is the block's starting cost
+        search, start_cost = carry
+        trial = search.x + search.step[:, None] * search.direction
+        value, grad = value_and_grad_all(trial, multiplier, penalty, candidates)
+        search = step_all(search, value, grad, config)
+        return search, jnp.where(i == 0, search.value, start_cost)
 
-    search, start_cost = jax.lax.fori_loop(0, config.check_every + 1, block, (search, search.value))
-    converged = (start_cost - search.value) <= config.converged_fraction * jnp.abs(search.value)
-    residual = residuals(search.x)
-    far = jnp.linalg.norm(residual, axis=-1) > config.goal_tolerance
-    multiplier = multiplier + penalty[:, None] * residual
-    penalty = jnp.where(far, jnp.minimum(penalty * config.penalty_growth, config.penalty_max), penalty)
-    projected = project(search.x)
-    # Keep a projection only where it lands finite (a degenerate Jacobian leaves the point as it was).
-    search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
-    assessment = assess_all(unravel_all(search.x), candidates, problem, config)
-    return restart(search), multiplier, penalty, iteration + config.check_every, assessment, converged
+      search, start_cost = jax.lax.fori_loop(0, config.check_every + 1, block, (search, search.value))
+      cost = search.value
+      converged = (start_cost - cost) <= config.converged_fraction * jnp.abs(cost)
+      residual = jax.vmap(final_residual, (0, 0, None))(search.x, candidates,
+                                                        config.num_pieces * config.samples_per_piece)
+      far = jnp.linalg.norm(residual, axis=-1) > config.goal_tolerance
+      multiplier = multiplier + penalty[:, None] * residual
+      penalty = jnp.where(far, jnp.minimum(penalty * config.penalty_growth, config.penalty_max), penalty)
+      projected = jax.vmap(project)(search.x, candidates)
+      # Keep a projection only where it lands finite (a degenerate Jacobian leaves the point as it was).
+      search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
+      assessment = assess_all(unravel_all(search.x), candidates, problem, config)
+      return _Progress(restart(search), multiplier, penalty, state.iteration + config.check_every, assessment,
+                       converged, cost)
 
-  def cond(carry):
-    *_, iteration, assessment, converged = carry
-    return ((iteration < config.max_iterations) & ~jnp.any(assessment.feasible & converged)
-            & jnp.any(candidates.active))
+    def cond(state):
+      return ((state.iteration < limit) & ~jnp.any(state.assessment.feasible & state.converged)
+              & jnp.any(candidates.active))
 
-  multiplier = jnp.zeros((num_candidates, 2))
-  penalty = jnp.full((num_candidates,), config.penalty_init)
+    return jax.lax.while_loop(cond, body, state)
+
   x = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(params)
   memory = jnp.zeros((num_candidates, config.lbfgs_memory, x.shape[1]), x.dtype)
   zeros = jnp.zeros_like(x)
@@ -473,14 +488,29 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   # placeholder (nothing feasible) is the answer.
   far = jnp.full((num_candidates,), jnp.inf, x.dtype)
   unassessed = Assessment(jnp.zeros((num_candidates,), bool), far, far, -far, -far, far, far)
-  initial = (search, multiplier, penalty, jnp.asarray(0), unassessed, jnp.zeros((num_candidates,), bool))
-  search, _, _, iterations, assessment, _ = jax.lax.while_loop(cond, body, initial)
+  state = _Progress(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init),
+                    jnp.asarray(0), unassessed, jnp.zeros((num_candidates,), bool), far)
+  if 0 < config.survivors < num_candidates:
+    screened = run(state, candidates, config.screen_iterations)
+    # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
+    # remains the answer if no survivor passes.
+    keep = jnp.argsort(screened.cost)[:config.survivors]
+    pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
+    kept = run(screened._replace(iteration=jnp.asarray(0), **{name: pick(getattr(screened, name)) for name in
+                                                              _Progress.per_candidate}),
+               pick(candidates), config.max_iterations - screened.iteration)
+    put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
+    x, assessment = put(screened.search.x, kept.search.x), put(screened.assessment, kept.assessment)
+    iterations = screened.iteration + kept.iteration
+  else:
+    final = run(state, candidates, config.max_iterations)
+    x, assessment, iterations = final.search.x, final.assessment, final.iteration
   # fmax: clearances left unmeasured (NaN, see `assess_all`) add nothing
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.fmax(-assessment.min_base_clearance, 0.0)
              + jnp.fmax(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
              + assessment.goal_error)
   score = jnp.where(assessment.feasible, assessment.duration, 1e6 + jnp.nan_to_num(badness, nan=1e6))
-  return Result(unravel_all(search.x), assessment, jnp.argmin(score), jnp.any(assessment.feasible), iterations)
+  return Result(unravel_all(x), assessment, jnp.argmin(score), jnp.any(assessment.feasible), iterations)
 
 
 def best_trajectory(result: Result, candidates: Candidate, problem: PlanningProblem) -> traj_lib.Trajectory:

@@ -3,6 +3,7 @@
 Every scene here has the same capacity, so one compiled planner serves all of them.
 """
 
+import dataclasses
 import functools
 
 import jax
@@ -79,6 +80,28 @@ def test_box_in_the_way_is_avoided():
   assert bool(out.result.success)
   states = _check_independently(scene, traj)
   assert np.max(np.abs(states[:, 1])) > 1.0  # it went around
+
+
+def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
+  # Straight drive: a straight seed and three detours through y = +-1.5 m and y = 2.5 m; the last is already
+  # feasible at the screen (slow, 24 s) but costs more than the straight seed, which is kept alone and must
+  # still reach the trapezoidal optimum. The detours keep their screened state.
+  scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  config = dataclasses.replace(CONFIG.trajopt, survivors=1)
+  seeds = []
+  for bulge in (0.0, 1.5, -1.5, 2.5):
+    x = np.linspace(-2.5, 2.5, 32)
+    path = np.zeros((32, 10), np.float32)
+    path[:, 0], path[:, 1] = x, bulge * (1.0 - (x / 2.5) ** 2)
+    path[:, 2] = np.arctan2(np.gradient(path[:, 1]), np.gradient(path[:, 0]))
+    seeds.append(trajopt.initial_guess(jnp.asarray(path), problem, config))
+  params, candidates = jax.tree.map(lambda *a: jnp.stack(a), *seeds)
+  result = jax.jit(trajopt.optimize, static_argnums=3)(problem, params, candidates, config)
+  assert bool(result.success) and int(result.best) == 0
+  assert float(result.assessment.duration[0]) <= 1.10 * 6.25
+  assert result.params.interior.shape[0] == 4 and np.all(np.isfinite(np.asarray(result.params.interior)))
+  # the detours stopped after the screen, longer than the straight drive
+  assert np.all(np.asarray(result.assessment.duration[1:]) > float(result.assessment.duration[0]))
 
 
 def test_doorway_is_used():
