@@ -36,7 +36,8 @@ class TrajOptConfig:
   check_every: int = 20  # iterations between acceptance tests and multiplier updates
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
-  # Screening: after `screen_iterations`, only the `survivors` candidates of least cost run on; 0 keeps all.
+  # Screening: after one block of `screen_iterations` and its check, only the `survivors` candidates of least
+  # cost run on; 0 keeps all.
   # Each evaluation costs about linearly in candidates on a CPU.
   survivors: int = 0
   screen_iterations: int = 20
@@ -446,8 +447,9 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       x = x - jac.T @ jnp.linalg.solve(jac @ jac.T + 1e-9 * jnp.eye(2), r)
     return x
 
-  def run(state: _Progress, candidates: Candidate, limit: int) -> _Progress:
-    """Check blocks until some feasible candidate has converged or `limit` iterations have run."""
+  def run(state: _Progress, candidates: Candidate, limit, block_length: int) -> _Progress:
+    """Blocks of `block_length` iterations, each ending in a check, until some feasible candidate has converged or
+    `limit` iterations have run."""
     def body(state):
       search, multiplier, penalty = state.search, state.multiplier, state.penalty
 
@@ -458,7 +460,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
         search = step_all(search, value, grad, config)
         return search, jnp.where(i == 0, search.value, start_cost)
 
-      search, start_cost = jax.lax.fori_loop(0, config.check_every + 1, block, (search, search.value))
+      search, start_cost = jax.lax.fori_loop(0, block_length + 1, block, (search, search.value))
       cost = search.value
       converged = (start_cost - cost) <= config.converged_fraction * jnp.abs(cost)
       residual = jax.vmap(final_residual, (0, 0, None))(search.x, candidates,
@@ -470,7 +472,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       # Keep a projection only where it lands finite (a degenerate Jacobian leaves the point as it was).
       search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
       assessment = assess_all(unravel_all(search.x), candidates, problem, config)
-      return _Progress(restart(search), multiplier, penalty, state.iteration + config.check_every, assessment,
+      return _Progress(restart(search), multiplier, penalty, state.iteration + block_length, assessment,
                        converged, cost)
 
     def cond(state):
@@ -491,19 +493,19 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   state = _Progress(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init),
                     jnp.asarray(0), unassessed, jnp.zeros((num_candidates,), bool), far)
   if 0 < config.survivors < num_candidates:
-    screened = run(state, candidates, config.screen_iterations)
+    screened = run(state, candidates, config.screen_iterations, config.screen_iterations)  # one block
     # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
     # remains the answer if no survivor passes.
     keep = jnp.argsort(screened.cost)[:config.survivors]
     pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
     kept = run(screened._replace(iteration=jnp.asarray(0), **{name: pick(getattr(screened, name)) for name in
                                                               _Progress.per_candidate}),
-               pick(candidates), config.max_iterations - screened.iteration)
+               pick(candidates), config.max_iterations - screened.iteration, config.check_every)
     put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
     x, assessment = put(screened.search.x, kept.search.x), put(screened.assessment, kept.assessment)
     iterations = screened.iteration + kept.iteration
   else:
-    final = run(state, candidates, config.max_iterations)
+    final = run(state, candidates, config.max_iterations, config.check_every)
     x, assessment, iterations = final.search.x, final.assessment, final.iteration
   # fmax: clearances left unmeasured (NaN, see `assess_all`) add nothing
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.fmax(-assessment.min_base_clearance, 0.0)
