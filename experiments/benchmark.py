@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 
 import jax
 import numpy as np
@@ -158,6 +159,7 @@ def main(argv=None) -> int:
   sweep_problems = min(num, 20 if on_gpu else 0) if args.sweep_problems is None else args.sweep_problems
   print(f"device: {benchmarking.device_name()}  problems/family: {num}  seed: {args.seed}", file=sys.stderr)
 
+  began = time.perf_counter()
   result = {"device": benchmarking.device_name(), "seed": args.seed, "num": num, "samples": args.samples,
             "batch": args.batch, "families": {}}
   # Classical first: P.R. divides by its durations.
@@ -166,6 +168,7 @@ def main(argv=None) -> int:
     problems = heldout.heldout_problems(family, num, args.seed)
     rows = result["families"].setdefault(family, {})
     for method in order:
+      method_began = time.perf_counter()
       try:
         planner = make_planner(method, family, args)
       except ValueError as err:  # a missing checkpoint or package: report, go on
@@ -183,6 +186,7 @@ def main(argv=None) -> int:
           by_samples[str(n)] = float(np.median([o.plan_time_ms for o in plan_all(swept, problems[:sweep_problems],
                                                                                    f"{method} x{n}")]))
         row["plan_time_by_samples"] = by_samples or None
+      row["wall_s"] = time.perf_counter() - method_began  # compiling, planning, referee and D.S. of this row
       rows[method] = row
       print(f"{family} {method}: S.R. {100 * row['success_rate']:.1f}%  T.P. {row['plan_time_ms_median']:.1f} ms",
             file=sys.stderr)
@@ -192,11 +196,12 @@ def main(argv=None) -> int:
         if "durations" in row and method != "classical":
           row["planning_ratio"] = metrics.planning_ratio(np.array(row["durations"]),
                                                          np.array(classical["durations"]))
+  result["wall_s"] = time.perf_counter() - began
   path = benchmarking.write_result("benchmark", result, args.out)
   print_table(result)
   for p in plot(result, path[:-len(".json")]):
     print(f"wrote {p}", file=sys.stderr)
-  print(f"wrote {path}", file=sys.stderr)
+  print(f"wrote {path}; {result['wall_s'] / 60:.1f} min in all", file=sys.stderr)
   return 0
 
 

@@ -125,7 +125,7 @@ CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__
 
 # Network samples start near an optimum: accepting a feasible candidate once its cost falls < 5 % per check
 # stops after ~80 iterations instead of 300, for plans ~7 % longer than running on (results/termination_cpu.md).
-# After the first check only the best 2 of the 10 candidates run on: 0.43x the CPU solve time, plans as short
+# After the first check only the best 2 of the 10 candidates run on: 0.41x the CPU solve time, plans as short
 # (results/survivors_cpu_s15).
 LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2)
 

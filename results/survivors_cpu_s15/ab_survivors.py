@@ -2,29 +2,37 @@
 variants alternate problem by problem (this VM's timings drift), each compiled on the problem before it is timed.
 Usage: PYTHONPATH=. python results/survivors_cpu_s15/ab_survivors.py MODEL_DIR NUM_PROBLEMS VARIANT...
 where a VARIANT is TrajOptConfig fields changed from the learned planner's, e.g. survivors=2,check_every=10 (or
-"default").
+"default"); MODEL_DIR "classical" runs the classical planner instead, its variants changing its own settings.
 Prints per variant: the planner's verdict S.R. (no referee), median solve time, median iterations, median duration
 of the chosen trajectory on the problems every variant solved, and the median per-problem time ratio to the first."""
 import dataclasses, json, sys, time
 import jax, numpy as np
 from envgen import heldout
-from ptdm_jax import planner as planner_lib, scene as scene_lib
+from ptdm_jax import classical, planner as planner_lib, scene as scene_lib
 
 ckpt, n, variants = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+
+
+BASE = classical.ClassicalConfig().trajopt if ckpt == "classical" else planner_lib.LEARNED_TRAJOPT
 
 
 def changes(variant: str) -> dict:
   if variant == "default":
     return {}
   pairs = (item.split("=") for item in variant.split(","))
-  return {name: type(getattr(planner_lib.LEARNED_TRAJOPT, name))(value) for name, value in pairs}
+  return {name: type(getattr(BASE, name))(value) for name, value in pairs}
+
+
+def method(variant: str) -> planner_lib.Method:
+  config = dataclasses.replace(BASE, **changes(variant))
+  if ckpt == "classical":
+    return planner_lib.ClassicalMethod(classical.ClassicalConfig(trajopt=config))
+  return planner_lib.LearnedMethod("ptdm", checkpoint=ckpt, trajopt_config=config)
 
 
 
 problems = heldout.heldout_problems("cuboids", n)
-planners = {k: planner_lib.Planner(planner_lib.LearnedMethod(
-    "ptdm", checkpoint=ckpt, trajopt_config=dataclasses.replace(planner_lib.LEARNED_TRAJOPT, **changes(k))))
-    for k in variants}
+planners = {k: planner_lib.Planner(method(k)) for k in variants}
 rows = {k: [] for k in variants}
 for i, pr in enumerate(problems):
   batch = scene_lib.pad_and_stack([pr.scene])
