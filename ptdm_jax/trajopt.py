@@ -37,8 +37,7 @@ class TrajOptConfig:
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
   # Screening: after one block of `screen_iterations` and its check, only the `survivors` candidates of least
-  # cost run on; 0 keeps all.
-  # Each evaluation costs about linearly in candidates on a CPU.
+  # cost run on (0 keeps all): on a CPU each evaluation costs about linearly in candidates.
   survivors: int = 0
   screen_iterations: int = 20
   lbfgs_memory: int = 10
@@ -365,8 +364,6 @@ class _Progress(NamedTuple):
   converged: jax.Array  # (C,) bool: the cost fell by less than `converged_fraction` over the latest block
   cost: jax.Array  # (C,) at the end of the latest block
 
-  per_candidate = ("search", "multiplier", "penalty", "assessment", "converged", "cost")
-
 
 def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
   """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length."""
@@ -498,9 +495,8 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     # remains the answer if no survivor passes.
     keep = jnp.argsort(screened.cost)[:config.survivors]
     pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
-    kept = run(screened._replace(iteration=jnp.asarray(0), **{name: pick(getattr(screened, name)) for name in
-                                                              _Progress.per_candidate}),
-               pick(candidates), config.max_iterations - screened.iteration, config.check_every)
+    survivors = pick(screened._replace(iteration=None))._replace(iteration=jnp.asarray(0))  # None: not picked
+    kept = run(survivors, pick(candidates), config.max_iterations - screened.iteration, config.check_every)
     put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
     x, assessment = put(screened.search.x, kept.search.x), put(screened.assessment, kept.assessment)
     iterations = screened.iteration + kept.iteration

@@ -93,8 +93,8 @@ def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
     x = np.linspace(-2.5, 2.5, 32)
     path = np.zeros((32, 10), np.float32)
     path[:, 0], path[:, 1] = x, bulge * (1.0 - (x / 2.5) ** 2)
-    path[:, 2] = np.arctan2(np.gradient(path[:, 1]), np.gradient(path[:, 0]))
-    seeds.append(trajopt.initial_guess(jnp.asarray(path), problem, config))
+    yaw, reverse = classical.headings(jnp.asarray(path[:, :2]), 0.0, 0.0)
+    seeds.append(trajopt.initial_guess(jnp.asarray(path).at[:, 2].set(yaw), problem, config, reverse))
   params, candidates = jax.tree.map(lambda *a: jnp.stack(a), *seeds)
   result = jax.jit(trajopt.optimize, static_argnums=3)(problem, params, candidates, config)
   assert bool(result.success) and int(result.best) == 0
