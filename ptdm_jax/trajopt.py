@@ -253,19 +253,25 @@ def exact_clearances(states: jax.Array, centres: jax.Array, problem: PlanningPro
   return -base.max(), -arm.max()
 
 
-def assess_all(params: Params, candidates: Candidate, problem: PlanningProblem, config: TrajOptConfig) -> Assessment:
+def assess_all(params: Params, candidates: Candidate, problem: PlanningProblem, config: TrajOptConfig,
+               measure: jax.Array | None = None) -> Assessment:
   """Acceptance test of C candidates (leading axis): limits within tolerance, no contact with the scene's
-  primitives, no self-collision, goal reached. The exact scene distances (most of the test's cost) are measured
-  only when some candidate passes the rest; otherwise the clearances are NaN. Under a vmap over problems the
-  branch becomes a select and both run."""
+  primitives, no self-collision, goal reached. The exact scene distances, most of the test's cost (10 candidates:
+  47 ms of 50 on a CPU, session 16), are measured one candidate at a time and only for those in `measure` (default:
+  all) that pass the rest; elsewhere the clearances are NaN and the candidate is not feasible. Under a vmap over
+  problems each candidate's branch becomes a select and the distances are measured for all."""
   partial, states, centres = jax.vmap(assess_without_scene, (0, 0, None, None))(params, candidates, problem, config)
+  measure = partial.feasible if measure is None else partial.feasible & measure
+  unmeasured = jnp.full((2,), jnp.nan, states.dtype)
 
-  def with_scene(states, centres):
-    base, arm = jax.vmap(exact_clearances, (0, 0, None, None))(states, centres, problem, config)
-    return partial._replace(feasible=partial.feasible & (base >= 0.0) & (arm >= 0.0), min_base_clearance=base,
-                            min_arm_clearance=arm)
+  def clearances(args):
+    states, centres, wanted = args
+    return jax.lax.cond(wanted, lambda: jnp.stack(exact_clearances(states, centres, problem, config)),
+                        lambda: unmeasured)
 
-  return jax.lax.cond(jnp.any(partial.feasible), with_scene, lambda *_: partial, states, centres)
+  base, arm = jax.lax.map(clearances, (states, centres, measure)).T
+  return partial._replace(feasible=measure & (base >= 0.0) & (arm >= 0.0), min_base_clearance=base,
+                          min_arm_clearance=arm)
 
 
 def trapezoid_time(distance: jax.Array, max_rate: float, max_accel: float) -> jax.Array:
@@ -468,7 +474,8 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       projected = jax.vmap(project)(search.x, candidates)
       # Keep a projection only where it lands finite (a degenerate Jacobian leaves the point as it was).
       search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
-      assessment = assess_all(unravel_all(search.x), candidates, problem, config)
+      # Only a converged candidate's feasibility can stop the loop: the others' clearances wait for the end.
+      assessment = assess_all(unravel_all(search.x), candidates, problem, config, measure=converged)
       return _Progress(restart(search), multiplier, penalty, state.iteration + block_length, assessment,
                        converged, cost)
 
@@ -483,8 +490,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   zeros = jnp.zeros_like(x)
   search = restart(_Search(x, jnp.zeros(num_candidates, x.dtype), zeros, zeros, jnp.zeros(num_candidates, x.dtype),
                            memory, memory, memory[..., 0]))
-  # The loop always runs a block before it reads an assessment, unless no candidate is active: then this
-  # placeholder (nothing feasible) is the answer.
+  # The loop reads an assessment only after a block; until then, this placeholder (nothing feasible).
   far = jnp.full((num_candidates,), jnp.inf, x.dtype)
   unassessed = Assessment(jnp.zeros((num_candidates,), bool), far, far, -far, -far, far, far)
   state = _Progress(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init),
@@ -497,12 +503,18 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
     survivors = pick(screened._replace(iteration=None))._replace(iteration=jnp.asarray(0))  # None: not picked
     kept = run(survivors, pick(candidates), config.max_iterations - screened.iteration, config.check_every)
+    final = assess_all(unravel_all(kept.search.x), pick(candidates), problem, config)
+    # The screened-out candidates are measured only when no survivor passes, to give the answer then.
+    others = jax.lax.cond(jnp.any(final.feasible),
+                          lambda: screened.assessment,
+                          lambda: assess_all(unravel_all(screened.search.x), candidates, problem, config))
     put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
-    x, assessment = put(screened.search.x, kept.search.x), put(screened.assessment, kept.assessment)
+    x, assessment = put(screened.search.x, kept.search.x), put(others, final)
     iterations = screened.iteration + kept.iteration
   else:
     final = run(state, candidates, config.max_iterations, config.check_every)
-    x, assessment, iterations = final.search.x, final.assessment, final.iteration
+    x, iterations = final.search.x, final.iteration
+    assessment = assess_all(unravel_all(x), candidates, problem, config)
   # fmax: clearances left unmeasured (NaN, see `assess_all`) add nothing
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.fmax(-assessment.min_base_clearance, 0.0)
              + jnp.fmax(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)

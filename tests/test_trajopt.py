@@ -188,6 +188,13 @@ def test_acceptance_measures_the_scene_only_when_the_rest_passes():
   exact = jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, xy, robot.DDMOMA.base_height)
   expected = float(jnp.min(exact)) - robot.DDMOMA.base_radius - config.exact_margin
   np.testing.assert_allclose(float(solved.min_base_clearance[best]), expected, atol=1e-5)
+  # Asked for the chosen candidate only: its figures, and nothing measured (nor feasible) for the others.
+  only = trajopt.assess_all(out.result.params, out.candidates, problem, config,
+                            measure=jnp.arange(len(solved.feasible)) == best)
+  np.testing.assert_allclose(float(only.min_base_clearance[best]), expected, atol=1e-5)
+  others = np.arange(len(solved.feasible)) != best
+  assert bool(only.feasible[best]) and not np.any(np.asarray(only.feasible)[others])
+  assert np.all(np.isnan(np.asarray(only.min_arm_clearance)[others]))
   # Three times faster, every candidate breaks the speed limits: the scene is left unmeasured.
   rushed = out.result.params.replace(log_duration=out.result.params.log_duration - np.log(3.0))
   fast = trajopt.assess_all(rushed, out.candidates, problem, config)
