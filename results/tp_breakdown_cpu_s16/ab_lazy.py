@@ -6,7 +6,7 @@ per-problem time ratio new/old, and on how many problems the two chose trajector
 import importlib.util, json, subprocess, sys, time
 import jax, numpy as np
 from envgen import heldout
-from ptdm_jax import classical, planner as planner_lib, scene as scene_lib, trajopt as new_trajopt
+from ptdm_jax import planner as planner_lib, scene as scene_lib, trajopt as new_trajopt
 
 commit, ckpt, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
 path = f"/tmp/trajopt_{commit}.py"
