@@ -241,7 +241,7 @@ class Planner:
     self.confirm = confirm
     self._prepare = jax.jit(jax.vmap(prepare))
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
-    self._clearances = jax.jit(jax.vmap(clearance.state_clearances, (None, 0)))
+    self._clearances = jax.jit(clearance.path_clearances)
     # The OMPL fallback re-plans failures on the host, then optimises its path as a single candidate.
     self.fallback = fallback and ompl_fallback.AVAILABLE
     self.fallback_time = fallback_time
@@ -276,8 +276,8 @@ class Planner:
     padded = traj_lib.pad_to_power_of_two(states)
     c = jax.device_get(self._clearances(scene, jnp.asarray(padded, jnp.float32)))
     for name, value in c._asdict().items():
-      if np.min(value) < 0.0:
-        return f"exact check: {name} clearance {float(np.min(value)):.4f} m < 0"
+      if value < 0.0:
+        return f"exact check: {name} clearance {float(value):.4f} m < 0"
     return None
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:

@@ -18,6 +18,7 @@ import jax.flatten_util
 import jax.numpy as jnp
 from flax import struct
 
+from ptdm_jax import clearance
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 from ptdm_jax import sdf as sdf_lib
@@ -153,8 +154,7 @@ def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target:
   self-collision clearances (`robot.self_clearances_of`) need self_margin.
   """
   motion, centres = motion_violations(samples, self_margin, robot)
-  base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot,
-                                   exact=False)
+  base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot)
   return motion._replace(base_clearance=base, arm_clearance=arm)
 
 
@@ -177,12 +177,12 @@ def motion_violations(samples: traj_lib.Samples, self_margin: float,
 
 def clearance_shortfalls(states: jax.Array, centres: jax.Array, problem: PlanningProblem, base_target: float,
                          arm_factor: float, arm_margin: float, robot: robot_lib.RobotSpec,
-                         exact: bool) -> tuple[jax.Array, jax.Array]:
+                         exact_chunk: int = 0) -> tuple[jax.Array, jax.Array]:
   """Metres short of the required base (K,) and arm-sphere (K, 12) clearances at states (K, 10) whose sphere
-  centres are (K, 12, 3); exact: on the scene's primitives instead of the grids."""
-  if exact:
-    base_distance = jax.vmap(scene_lib.base_sdf, (None, 0, None))(problem.scene, states[:, :2], robot.base_height)
-    arm_distance = jax.vmap(jax.vmap(scene_lib.scene_sdf, (None, 0)), (None, 0))(problem.scene, centres)
+  centres are (K, 12, 3): on the grids, or with `exact_chunk` on the scene's primitives, that many consecutive
+  states at a time against the boxes nearest them (`clearance.path_scene_distances`)."""
+  if exact_chunk:
+    base_distance, arm_distance = clearance.path_scene_distances(problem.scene, states, centres, exact_chunk, robot)
   else:
     base_distance = sdf_lib.lookup_many(problem.base_grid, states[:, :2])
     arm_distance = sdf_lib.lookup_many(problem.sdf_grid, centres)
@@ -249,7 +249,7 @@ def exact_clearances(states: jax.Array, centres: jax.Array, problem: PlanningPro
   """Least exact base and arm clearance (m) over states (K, 10) with sphere centres (K, 12, 3), beyond the radii
   and `exact_margin`."""
   base, arm = clearance_shortfalls(states, centres, problem, config.robot.base_radius + config.exact_margin, 1.0,
-                                   config.exact_margin, config.robot, exact=True)
+                                   config.exact_margin, config.robot, exact_chunk=config.check_samples_per_piece)
   return -base.max(), -arm.max()
 
 
