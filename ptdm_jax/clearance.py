@@ -85,13 +85,15 @@ def path_scene_distances(scene: scene_lib.Scene, states: jax.Array, centres: jax
 
   Every value is at most the distance of the nearest box left out, so it is exact wherever it is below that, and
   a lower bound elsewhere (never an overstated clearance): exact at every contact unless more than `nearest` boxes
-  come within a radius of one chunk's region. Exact everywhere when the scene has no more than `nearest` box
-  slots or the states do not divide into chunks.
+  come within a radius of one chunk's region. Exact everywhere when the scene has no more than `nearest` box slots.
   """
   num_states = states.shape[0]
-  if scene.box_mask.shape[0] <= nearest or num_states % chunk:
+  if scene.box_mask.shape[0] <= nearest:
     return exact_scene_distances(scene, states, centres, robot)
-  chunks = num_states // chunk
+  # The last chunk is filled up with copies of the last state.
+  fill = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], -num_states % chunk, axis=0)])
+  states, centres = fill(states), fill(centres)
+  chunks = states.shape[0] // chunk
   spheres = centres.reshape(chunks, chunk * centres.shape[1], 3)
   xy = states[:, :2].reshape(chunks, chunk, 2)
   # The region holds the sphere centres and the base's slab above each base position: a box left out is farther
@@ -108,7 +110,7 @@ def path_scene_distances(scene: scene_lib.Scene, states: jax.Array, centres: jax
 
   base, arm = jax.vmap(one_chunk)(order[:, :nearest], states.reshape(chunks, chunk, -1),
                                   centres.reshape(chunks, chunk, *centres.shape[1:]), beyond)
-  return base.reshape(num_states), arm.reshape(centres.shape[:2])
+  return base.reshape(-1)[:num_states], arm.reshape(centres.shape[:2])[:num_states]
 
 
 def path_clearances(scene: scene_lib.Scene, states: jax.Array, chunk: int = 64,

@@ -185,11 +185,12 @@ def test_geodesic_distance_and_components():
 
 def test_path_distances_on_the_nearest_boxes_match_every_box():
   # 60 pillars in a 10 x 6 lattice, and a drive across the room with the arm out: each chunk of 8 states (0.5 m)
-  # has a few pillars near it, more than the 16 that are kept only in the whole path.
+  # has a few pillars near it, more than the 16 that are kept only in the whole path. 61 states: the last chunk
+  # is filled up.
   pillars = [((x, y, 0.5), (0.2, 0.2, 1.0), 0.3) for x in np.linspace(-4.0, 4.0, 10) for y in np.linspace(-2.5, 2.5, 6)]
   scene = _one(scene_lib.make_scene(boxes=pillars))
   start = jnp.array([-4.5, -0.45, 0.0, 0.0, 1.2, 0, 0.5, 0, 0, 0], jnp.float32)
-  states = start + jnp.linspace(0.0, 1.0, 64)[:, None] * jnp.zeros(10).at[0].set(9.0).at[3].set(2.0)
+  states = start + jnp.linspace(0.0, 1.0, 61)[:, None] * jnp.zeros(10).at[0].set(9.0).at[3].set(2.0)
   centres = jax.jit(jax.vmap(robot.sphere_centres))(states)
   exact_base, exact_arm = map(np.asarray, jax.jit(clearance.exact_scene_distances)(scene, states, centres))
   distances = jax.jit(clearance.path_scene_distances, static_argnums=3)
@@ -197,12 +198,12 @@ def test_path_distances_on_the_nearest_boxes_match_every_box():
   np.testing.assert_allclose(base, exact_base, atol=1e-5)
   np.testing.assert_allclose(arm, exact_arm, atol=1e-5)
   assert exact_arm.min() < 0.1 < exact_arm.max()  # it passes close by some pillars and far from others
-  # One chunk of all 64 states: 16 pillars are too few; the values are lower bounds, exact below the nearest left out.
+  # One chunk of all the states: 16 pillars are too few; the values are lower bounds, exact below the nearest left out.
   base, arm = map(np.asarray, distances(scene, states, centres, 64))
   assert np.all(arm <= exact_arm + 1e-5) and np.any(arm < exact_arm - 0.1)
   near = exact_arm < 0.05
   np.testing.assert_allclose(arm[near], exact_arm[near], atol=1e-5)
   # The path's clearances: the minima of every state's, their scene part from the nearest boxes.
-  whole = jax.tree.map(jnp.min, _clearances(jax.tree.map(lambda x: jnp.stack([x] * 64), scene), states))
+  whole = jax.tree.map(jnp.min, _clearances(jax.tree.map(lambda x: jnp.stack([x] * len(states)), scene), states))
   path = jax.jit(clearance.path_clearances, static_argnums=2)(scene, states, 8)
   np.testing.assert_allclose(np.array(path), np.array(whole), atol=1e-5)
