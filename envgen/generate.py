@@ -81,10 +81,10 @@ def _chunk_on_device(scene_keys: jax.Array, problem_keys: jax.Array, family_conf
   paths = jax.vmap(traj_lib.resample_by_arc_length, (0, None))(dense, robot_lib.PATH_WAYPOINTS)
   clearances = None
   if config.referee_band is not None:
-    def nearest(scene, state):  # (scene and chassis keep-out, sphere pairs)
-      c = clearance.state_clearances(scene, state)
-      return jnp.stack([jnp.minimum(jnp.minimum(c.base, c.arm), c.chassis), c.self])
-    clearances = jax.vmap(jax.vmap(nearest, (None, 0)))(scenes, dense)  # (S, T, 2)
+    def nearest(scene, states):  # (scene and chassis keep-out, sphere pairs); lower bounds: more referee work only
+      c = clearance.path_state_clearances(scene, states)
+      return jnp.stack([jnp.minimum(jnp.minimum(c.base, c.arm), c.chassis), c.self], axis=-1)
+    clearances = jax.vmap(nearest)(scenes, dense)  # (S, T, 2)
   return dict(scenes=scenes, starts=starts, goals=goals, problem_ok=ok, route_ok=jnp.any(out.routes.valid, -1),
               solved=out.result.success, duration=trajectories.duration, dense=dense, paths=paths,
               clearances=clearances)

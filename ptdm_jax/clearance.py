@@ -113,10 +113,16 @@ def path_scene_distances(scene: scene_lib.Scene, states: jax.Array, centres: jax
   return base.reshape(-1)[:num_states], arm.reshape(centres.shape[:2])[:num_states]
 
 
-def path_clearances(scene: scene_lib.Scene, states: jax.Array, chunk: int = 64,
-                    robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> Clearances:
-  """The least `state_clearances` over states (M, 10) of a path, the scene's part by `path_scene_distances`:
+def path_state_clearances(scene: scene_lib.Scene, states: jax.Array, chunk: int = 64,
+                          robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> Clearances:
+  """`state_clearances` (each (M,)) of states (M, 10) along a path, the scene's part by `path_scene_distances`:
   exact wherever negative (unless more than `NEAREST_BOXES` boxes crowd one chunk), a lower bound elsewhere."""
   centres = jax.vmap(robot_lib.sphere_centres, (0, None))(states, robot)  # (M, 12, 3)
   base, arm = path_scene_distances(scene, states, centres, min(chunk, states.shape[0]), robot)
-  return jax.tree.map(jnp.min, _clearances(scene, states, centres, base, arm, robot))
+  return _clearances(scene, states, centres, base, arm, robot)
+
+
+def path_clearances(scene: scene_lib.Scene, states: jax.Array, chunk: int = 64,
+                    robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> Clearances:
+  """The least `path_state_clearances` of a path: the path is clear iff all are >= 0."""
+  return jax.tree.map(jnp.min, path_state_clearances(scene, states, chunk, robot))
