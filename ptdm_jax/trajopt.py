@@ -256,10 +256,10 @@ def exact_clearances(states: jax.Array, centres: jax.Array, problem: PlanningPro
 def assess_all(params: Params, candidates: Candidate, problem: PlanningProblem, config: TrajOptConfig,
                measure: jax.Array | None = None) -> Assessment:
   """Acceptance test of C candidates (leading axis): limits within tolerance, no contact with the scene's
-  primitives, no self-collision, goal reached. The exact scene distances, most of the test's cost (10 candidates:
-  47 ms of 50 on a CPU, session 16), are measured one candidate at a time and only for those in `measure` (default:
-  all) that pass the rest; elsewhere the clearances are NaN and the candidate is not feasible. Under a vmap over
-  problems each candidate's branch becomes a select and the distances are measured for all."""
+  primitives, no self-collision, goal reached. The exact scene distances, most of the test's cost, are measured
+  one candidate at a time and only for those in `measure` (default: all) that pass the rest; elsewhere the
+  clearances are NaN and the candidate is not feasible. Under a vmap over problems each candidate's branch becomes
+  a select and the distances are measured for all."""
   partial, states, centres = jax.vmap(assess_without_scene, (0, 0, None, None))(params, candidates, problem, config)
   measure = partial.feasible if measure is None else partial.feasible & measure
   unmeasured = jnp.full((2,), jnp.nan, states.dtype)
