@@ -116,6 +116,11 @@ class ClassicalMethod(Method):
     return out.result, out.candidates
 
 
+# Compiled apart from the networks, and once for every learned method: PTDM, ATDM and DDPM with the same number of
+# candidates and optimiser settings share one program, the bulk of a planner's compile time.
+_optimize_candidates = jax.jit(vmap_unless_single(trajopt.optimize, (0, 0, 0, None)), static_argnums=3)
+
+
 # Learned methods: (sampler, encoder and diffusion mode the checkpoint must have been trained with).
 LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-pspace": ("ptdm", "pspace", "ptdm"),
                    "ptdm-attention": ("ptdm", "attention", "ptdm"), "atdm": ("atdm", "kse", "ptdm"),
@@ -158,7 +163,7 @@ class LearnedMethod(Method):
     self.sampler, self.num_samples, self.spacings = sampler, num_samples, tuple(spacings)
     self.ddpm_steps = self.model_config.diffusion.ddpm_sample_steps if ddpm_steps is None else ddpm_steps
     self.config, self.key = trajopt_config, jax.random.key(seed)
-    self._solve = jax.jit(vmap_unless_single(self._plan_one, (None, 0, None)))
+    self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None))(
         model, problems, key, n), static_argnums=3)
 
@@ -173,18 +178,20 @@ class LearnedMethod(Method):
       return learned.sample_atdm(*args, num_steps=self.model_config.diffusion.sample_steps, scene=problem.scene)
     return learned.sample_ddpm(*args, num_steps=self.ddpm_steps)
 
-  def _plan_one(self, model, problem: trajopt.PlanningProblem, key):
+  def _seed_one(self, model, problem: trajopt.PlanningProblem, key):
+    """The optimiser's variables and candidates from the network's pruned samples."""
     paths = self._sample_one(model, problem, key, self.num_samples)
     seeds = jnp.concatenate([jax.vmap(learned.prune, (0, None))(paths, s) for s in self.spacings])
     seeds = seeds.at[:, 0].set(problem.start).at[:, -1].set(problem.goal)
     yaw, reverse = jax.vmap(classical.headings, (0, None, None))(seeds[..., :2], problem.start[2], problem.goal[2])
     params, candidates = jax.vmap(trajopt.initial_guess, (0, None, None, 0))(
         seeds.at[..., 2].set(yaw), problem, self.config, reverse)
-    return trajopt.optimize(problem, params, candidates, self.config), candidates
+    return params, candidates
 
   def solve(self, problems):
     split = len(problems.start.sharding.device_set) > 1
-    return self._solve(self._replicated if split else self.model, problems, self.key)
+    params, candidates = self._seed(self._replicated if split else self.model, problems, self.key)
+    return _optimize_candidates(problems, params, candidates, self.config), candidates
 
   def replicate(self, sharding):
     self._replicated = jax.device_put(self.model, sharding)

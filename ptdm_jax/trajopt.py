@@ -485,6 +485,12 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
     return jax.lax.while_loop(cond, body, state)
 
+  def complete(progress, candidates):
+    """Every candidate's assessment at the loop's end: the loop's last one measured the converged candidates at
+    these very points (see `body`), so only the others are measured now."""
+    rest = assess_all(unravel_all(progress.search.x), candidates, problem, config, measure=~progress.converged)
+    return jax.tree.map(lambda done, now: jnp.where(progress.converged, done, now), progress.assessment, rest)
+
   x = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(params)
   memory = jnp.zeros((num_candidates, config.lbfgs_memory, x.shape[1]), x.dtype)
   zeros = jnp.zeros_like(x)
@@ -503,18 +509,15 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
     survivors = pick(screened._replace(iteration=None))._replace(iteration=jnp.asarray(0))  # None: not picked
     kept = run(survivors, pick(candidates), config.max_iterations - screened.iteration, config.check_every)
-    final = assess_all(unravel_all(kept.search.x), pick(candidates), problem, config)
+    final = complete(kept, pick(candidates))
     # The screened-out candidates are measured only when no survivor passes, to give the answer then.
-    others = jax.lax.cond(jnp.any(final.feasible),
-                          lambda: screened.assessment,
-                          lambda: assess_all(unravel_all(screened.search.x), candidates, problem, config))
+    others = jax.lax.cond(jnp.any(final.feasible), lambda: screened.assessment, lambda: complete(screened, candidates))
     put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
     x, assessment = put(screened.search.x, kept.search.x), put(others, final)
     iterations = screened.iteration + kept.iteration
   else:
     final = run(state, candidates, config.max_iterations, config.check_every)
-    x, iterations = final.search.x, final.iteration
-    assessment = assess_all(unravel_all(x), candidates, problem, config)
+    x, iterations, assessment = final.search.x, final.iteration, complete(final, candidates)
   # fmax: clearances left unmeasured (NaN, see `assess_all`) add nothing
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.fmax(-assessment.min_base_clearance, 0.0)
              + jnp.fmax(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)

@@ -29,11 +29,15 @@ def _plan(planner, problems):
   return planner.plan([p[0] for p in problems], [p[1] for p in problems], [p[2] for p in problems])
 
 
+# The optimiser's full-descent defaults rather than planner.LEARNED_TRAJOPT's mid-descent acceptance, so that
+# stopping one check apart (batched and single arithmetic differ in the last bits) barely moves the plan. The
+# baselines use them too: with as many samples, all three methods share one compiled optimiser.
+FULL_DESCENT = trajopt.TrajOptConfig()
+
+
 @pytest.fixture(scope="module")
 def ptdm_planner(smoke_run):
-  # The optimiser's full-descent defaults rather than planner.LEARNED_TRAJOPT's mid-descent acceptance, so
-  # that stopping one check apart (batched and single arithmetic differ in the last bits) barely moves the plan.
-  return planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3, trajopt_config=trajopt.TrajOptConfig())
+  return planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3, trajopt_config=FULL_DESCENT)
 
 
 def _check_plan(out, scene):
@@ -57,7 +61,7 @@ def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planne
 @pytest.mark.parametrize("method", ["atdm", "ddpm"])
 def test_baselines_solve_an_easy_problem(method, smoke_run, smoke_ddpm_dir):
   checkpoint = smoke_ddpm_dir if method == "ddpm" else smoke_run[1]
-  planner = planner_lib.Planner(method, checkpoint=checkpoint, num_samples=3, ddpm_steps=5)
+  planner = planner_lib.Planner(method, checkpoint=checkpoint, num_samples=3, ddpm_steps=5, trajopt_config=FULL_DESCENT)
   easy, enclosed = _plan(planner, [EASY, ENCLOSED])
   _check_plan(easy, EASY[0])
   assert not enclosed.success

@@ -4,7 +4,7 @@ Usage: PYTHONPATH=. python results/tp_breakdown_cpu_s16/parts.py MODEL_DIR NUM_P
 import sys, time
 import jax, jax.numpy as jnp, numpy as np
 from envgen import heldout
-from ptdm_jax import classical, learned, planner as planner_lib, scene as scene_lib, trajopt
+from ptdm_jax import classical, learned, planner as planner_lib, scene as scene_lib, trajectory, trajopt
 
 ckpt, n = sys.argv[1], int(sys.argv[2])
 p = planner_lib.Planner(planner_lib.LearnedMethod("ptdm", checkpoint=ckpt))
@@ -30,6 +30,7 @@ for i, pr in enumerate(heldout.heldout_problems("cuboids", n)):
   params, cands = jax.vmap(trajopt.initial_guess, (0, None, None, 0))(seeds.at[..., 2].set(yaw), problem, cfg, rev)
   x = jax.vmap(lambda q: jax.flatten_util.ravel_pytree(q)[0])(params)
   _, unravel = jax.flatten_util.ravel_pytree(jax.tree.map(lambda a: a[0], params))
+  unravel_all = jax.vmap(unravel)
   row = {}
   for c in (10, 2):
     xc, cc = x[:c], jax.tree.map(lambda a: a[:c], cands)
@@ -41,8 +42,7 @@ for i, pr in enumerate(heldout.heldout_problems("cuboids", n)):
     resid = lambda v, k: trajopt.build_trajectory(unravel(v), k, problem)
     def project(x, cc):
       def one(v, k):
-        r = lambda w: jax.numpy.asarray(
-            __import__("ptdm_jax.trajectory", fromlist=["x"]).final_xy(resid(w, k), samples) - problem.goal[:2])
+        r = lambda w: trajectory.final_xy(resid(w, k), samples) - problem.goal[:2]
         for _ in range(cfg.goal_projection_steps):
           rv, jac = r(v), jax.jacrev(r)(v)
           v = v - jac.T @ jnp.linalg.solve(jac @ jac.T + 1e-9 * jnp.eye(2), rv)
@@ -50,7 +50,7 @@ for i, pr in enumerate(heldout.heldout_problems("cuboids", n)):
       return jax.vmap(one)(x, cc)
     row[f"project_{c}"] = timeit(project, xc, cc)
     row[f"assess_no_scene_{c}"] = timeit(lambda x, cc: jax.vmap(trajopt.assess_without_scene, (0, 0, None, None))(
-        unravel_all(x), cc, problem, cfg)[0], xc, cc) if (unravel_all := jax.vmap(unravel)) else 0
+        unravel_all(x), cc, problem, cfg)[0], xc, cc)
     def full_assess(x, cc):
       partial, states, centres = jax.vmap(trajopt.assess_without_scene, (0, 0, None, None))(unravel_all(x), cc,
                                                                                              problem, cfg)
