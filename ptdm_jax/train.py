@@ -443,6 +443,8 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
              "seed": config.seed, "train_samples": len(train_split), "heldout_samples": len(heldout_split),
              "steps": last_step, "steps_this_run": last_step - start_step,
              "batch_size": config.train.batch_size, "train_samples_per_s": samples_per_s,
+             # 1 each unless shapes or shardings drift between steps (each recompile costs a compile's time)
+             "compiles": {"train_step": step_fn._cache_size(), "batch": batch_fn._cache_size()},
              "first_loss": history[0]["loss"] if history else None,
              "last_loss": history[-1]["loss"] if history else None, "heldout_at_start": initial, "heldout": heldout}
   with open(os.path.join(workdir, "eval.json"), "w") as f:

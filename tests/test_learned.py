@@ -21,9 +21,11 @@ def test_smoke_training_lowers_the_loss_and_resumes(smoke_run):
   assert after["recon"] < 0.7 * before["recon"], (before, after)
   assert os.path.isdir(os.path.join(workdir, "checkpoints", "60"))
   assert os.path.getsize(os.path.join(workdir, "loss.png")) > 0
+  assert first["compiles"] == {"train_step": 1, "batch": 1}  # 60 steps, one program each
   config.train.num_steps = 70
   second = train.train_and_evaluate(config, workdir, progress=False)
   assert second["steps_this_run"] == 10 and second["heldout_at_start"] is None
+  assert second["compiles"] == {"train_step": 1, "batch": 1}  # the restored state fits the same program
   with open(os.path.join(workdir, train.METRICS_FILE)) as f:
     steps = [json.loads(line)["step"] for line in f]
   assert steps[-1] == 70 and max(steps[:-1]) <= 70
@@ -64,21 +66,6 @@ def test_ptdm_samples_of_different_primitives_differ(smoke_run):
   assert min(gaps) > 1e-3
   # Samples start at the start and end near the goal: the shot frame pins both ends.
   np.testing.assert_allclose(paths[:, 0, :2], np.broadcast_to(start[:2], (4, 2)), atol=0.05)
-
-
-def test_train_step_compiles_once(smoke_run):
-  config, _, _ = smoke_run
-  config = config.copy_and_resolve_references()
-  train_split, _, library, normaliser = train.load_data(config, smoke_run[1])
-  network, optimizer, mesh = train.make_network(config), train.make_optimizer(config), train.make_mesh()
-  step = train.make_train_step(network, optimizer, train.make_schedule(config), config, mesh)
-  batch_fn = train.make_batch_fn(config, mesh)
-  state = train.init_state(network, optimizer, config, mesh)
-  for i in range(3):
-    batch_key, loss_key = train.step_keys(jax.random.key(0), i)
-    state, _ = step(state, batch_fn(train_split, batch_key), library, normaliser, loss_key)
-  assert step._cache_size() == 1 and batch_fn._cache_size() == 1
-  assert int(state.step) == 3
 
 
 def test_config_variants_compose_and_bad_names_list_the_valid_ones():
