@@ -131,8 +131,10 @@ CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__
 # Network samples start near an optimum: accepting a feasible candidate once its cost falls < 5 % per check
 # stops after ~80 iterations instead of 300, for plans ~7 % longer than running on (results/termination_cpu.md).
 # After the first check only the best 2 of the 10 candidates run on: 0.41x the CPU solve time, plans as short
-# (results/survivors_cpu_s15).
-LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2)
+# (results/survivors_cpu_s15). The accepted plan alone then runs on for up to 100 iterations: on 50 CPU problems
+# P.R. 1.24 -> 1.11 for T.P. 185 -> 234 ms, S.R. unchanged (running every candidate on instead lost 3 problems whose
+# accepted plans stopped passing; results/polish_cpu_s17).
+LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, polish_iterations=100)
 
 
 def shipped_checkpoint(method: str, family: str) -> str:

@@ -5,7 +5,7 @@ limits, joint limits, base clearance on the 2-D field, arm clearance on the 3-D 
 self-collision, plus an augmented-Lagrangian term that brings the final base position to the goal.
 `optimize` runs L-BFGS on all candidates of one problem at once (vmap), stops once some candidate passes
 the acceptance test with a cost that improved by less than `converged_fraction` over the last check, and
-keeps the shortest feasible one; vmap it again over problems.
+keeps the shortest feasible one (optionally polished further on its own); vmap it again over problems.
 """
 
 from __future__ import annotations
@@ -41,6 +41,11 @@ class TrajOptConfig:
   # cost run on (0 keeps all): on a CPU each evaluation costs about linearly in candidates.
   survivors: int = 0
   screen_iterations: int = 20
+  # Polishing: once a candidate is accepted, it alone runs on for up to this many iterations, until its cost improves
+  # by less than `polish_fraction` per check, and its polished point replaces it if that passes and is no slower.
+  # An early `converged_fraction` finds a plan fast; polishing shortens it at one candidate's cost per evaluation.
+  polish_iterations: int = 0
+  polish_fraction: float = 1e-3
   lbfgs_memory: int = 10
   armijo: float = 1e-4  # sufficient-decrease fraction of the line search
   # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
@@ -450,9 +455,10 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       x = x - jac.T @ jnp.linalg.solve(jac @ jac.T + 1e-9 * jnp.eye(2), r)
     return x
 
-  def run(state: _Progress, candidates: Candidate, limit, block_length: int) -> _Progress:
-    """Blocks of `block_length` iterations, each ending in a check, until some feasible candidate has converged or
-    `limit` iterations have run."""
+  def run(state: _Progress, candidates: Candidate, limit, block_length: int,
+          converged_fraction: float = config.converged_fraction) -> _Progress:
+    """Blocks of `block_length` iterations, each ending in a check, until some feasible candidate has converged
+    (its cost fell by less than `converged_fraction` over the block) or `limit` iterations have run."""
     def body(state):
       search, multiplier, penalty = state.search, state.multiplier, state.penalty
 
@@ -465,7 +471,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
       search, start_cost = jax.lax.fori_loop(0, block_length + 1, block, (search, search.value))
       cost = search.value
-      converged = (start_cost - cost) <= config.converged_fraction * jnp.abs(cost)
+      converged = (start_cost - cost) <= converged_fraction * jnp.abs(cost)
       residual = jax.vmap(final_residual, (0, 0, None))(search.x, candidates,
                                                         config.num_pieces * config.samples_per_piece)
       far = jnp.linalg.norm(residual, axis=-1) > config.goal_tolerance
@@ -485,6 +491,25 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
     return jax.lax.while_loop(cond, body, state)
 
+  def start(search, multiplier, penalty):
+    """A loop state at iteration 0. The loop reads an assessment only after a block; until then, a placeholder
+    (nothing feasible)."""
+    far = jnp.full(search.value.shape, jnp.inf, search.x.dtype)
+    unassessed = Assessment(jnp.zeros(far.shape, bool), far, far, -far, -far, far, far)
+    return _Progress(search, multiplier, penalty, jnp.asarray(0), unassessed, jnp.zeros(far.shape, bool), far)
+
+  def polish(progress, candidates, assessment, best):
+    """(x, assessment, iterations) of every candidate after candidate `best` alone has run on (see
+    `TrajOptConfig.polish_iterations`) from where `progress` left it."""
+    one = lambda tree: jax.tree.map(lambda a: a[best][None], tree)
+    alone = start(restart(one(progress.search)), one(progress.multiplier), one(progress.penalty))
+    polished = run(alone, one(candidates), config.polish_iterations, config.check_every, config.polish_fraction)
+    done = jax.tree.map(lambda a: a[0], complete(polished, one(candidates)))
+    better = done.feasible & (done.duration <= assessment.duration[best])
+    x = progress.search.x.at[best].set(jnp.where(better, polished.search.x[0], progress.search.x[best]))
+    assessment = jax.tree.map(lambda a, b: a.at[best].set(jnp.where(better, b, a[best])), assessment, done)
+    return x, assessment, polished.iteration
+
   def complete(progress, candidates):
     """Every candidate's assessment at the loop's end: the loop's last one measured the converged candidates at
     these very points (see `body`), so only the others are measured now."""
@@ -496,11 +521,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   zeros = jnp.zeros_like(x)
   search = restart(_Search(x, jnp.zeros(num_candidates, x.dtype), zeros, zeros, jnp.zeros(num_candidates, x.dtype),
                            memory, memory, memory[..., 0]))
-  # The loop reads an assessment only after a block; until then, this placeholder (nothing feasible).
-  far = jnp.full((num_candidates,), jnp.inf, x.dtype)
-  unassessed = Assessment(jnp.zeros((num_candidates,), bool), far, far, -far, -far, far, far)
-  state = _Progress(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init),
-                    jnp.asarray(0), unassessed, jnp.zeros((num_candidates,), bool), far)
+  state = start(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init))
   if 0 < config.survivors < num_candidates:
     screened = run(state, candidates, config.screen_iterations, config.screen_iterations)  # one block
     # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
@@ -513,17 +534,29 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     # The screened-out candidates are measured only when no survivor passes, to give the answer then.
     others = jax.lax.cond(jnp.any(final.feasible), lambda: screened.assessment, lambda: complete(screened, candidates))
     put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
-    x, assessment = put(screened.search.x, kept.search.x), put(others, final)
-    iterations = screened.iteration + kept.iteration
+    progress = screened._replace(search=put(screened.search, kept.search), multiplier=put(screened.multiplier,
+                                 kept.multiplier), penalty=put(screened.penalty, kept.penalty))
+    assessment, iterations = put(others, final), screened.iteration + kept.iteration
   else:
-    final = run(state, candidates, config.max_iterations, config.check_every)
-    x, iterations, assessment = final.search.x, final.iteration, complete(final, candidates)
+    progress = run(state, candidates, config.max_iterations, config.check_every)
+    assessment, iterations = complete(progress, candidates), progress.iteration
+  x, best = progress.search.x, _best(assessment)
+  if config.polish_iterations:
+    x, assessment, polished = jax.lax.cond(
+        assessment.feasible[best], lambda: polish(progress, candidates, assessment, best),
+        lambda: (x, assessment, jnp.asarray(0)))
+    iterations, best = iterations + polished, _best(assessment)
+  return Result(unravel_all(x), assessment, best, jnp.any(assessment.feasible), iterations)
+
+
+def _best(assessment: Assessment) -> jax.Array:
+  """The shortest feasible candidate; if none is feasible, the least bad (see `Result.best`)."""
   # fmax: clearances left unmeasured (NaN, see `assess_all`) add nothing
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.fmax(-assessment.min_base_clearance, 0.0)
              + jnp.fmax(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
              + assessment.goal_error)
   score = jnp.where(assessment.feasible, assessment.duration, 1e6 + jnp.nan_to_num(badness, nan=1e6))
-  return Result(unravel_all(x), assessment, jnp.argmin(score), jnp.any(assessment.feasible), iterations)
+  return jnp.argmin(score)
 
 
 def best_trajectory(result: Result, candidates: Candidate, problem: PlanningProblem) -> traj_lib.Trajectory:

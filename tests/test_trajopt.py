@@ -104,6 +104,27 @@ def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
   assert np.all(np.asarray(result.assessment.duration[1:]) > float(result.assessment.duration[0]))
 
 
+def test_polishing_shortens_the_accepted_plan():
+  # Straight drive from a wavy seed, accepted early (cost falling < 5 % per check, as the learned planner does): the
+  # polish runs the accepted plan on towards the trapezoidal optimum, never making it slower or infeasible.
+  scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  early = trajopt.TrajOptConfig(converged_fraction=0.05)
+  x = np.linspace(-2.5, 2.5, 32)
+  path = np.zeros((32, 10), np.float32)
+  path[:, 0], path[:, 1] = x, 0.6 * np.sin(np.pi * (x + 2.5) / 2.5)
+  yaw, reverse = classical.headings(jnp.asarray(path[:, :2]), 0.0, 0.0)
+  params, candidate = jax.tree.map(lambda a: a[None], trajopt.initial_guess(
+      jnp.asarray(path).at[:, 2].set(yaw), problem, early, reverse))
+  optimize = jax.jit(trajopt.optimize, static_argnums=3)
+  accepted = optimize(problem, params, candidate, early)
+  polished = optimize(problem, params, candidate, dataclasses.replace(early, polish_iterations=200))
+  assert bool(accepted.success) and bool(polished.success)
+  before, after = float(accepted.assessment.duration[0]), float(polished.assessment.duration[0])
+  assert int(polished.iterations) > int(accepted.iterations)
+  assert after < before and after <= 1.10 * 6.25, (before, after)  # seen: 7.30 -> 6.79 s
+  _check_independently(scene, trajopt.best_trajectory(polished, candidate, problem))
+
+
 def test_doorway_is_used():
   # A tall wall across the room at x = 0 with a 1.2 m doorway centred at y = 2.
   wall = [((0.0, -1.7, 0.8), (0.2, 6.6, 1.6), 0.0), ((0.0, 4.3, 0.8), (0.2, 1.4, 1.6), 0.0)]
