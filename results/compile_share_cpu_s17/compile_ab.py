@@ -1,6 +1,7 @@
-"""First-call (compile) and steady plan times of PTDM, ATDM, DDPM in one fresh process (no persistent cache)."""
-import sys, time, json
-import numpy as np
+"""First-call (compile) and steady plan times of PTDM, ATDM, DDPM in one fresh process (no persistent cache), shipped
+models, held-out cuboid problems. Usage: PYTHONPATH=<checkout> python compile_ab.py (run at d9d87a1 and at 81c9495:
+compile_d9d87a1.log, compile_shared.log)."""
+import time, json
 from envgen import heldout
 from ptdm_jax import planner as planner_lib
 problems = heldout.heldout_problems("cuboids", 6)
