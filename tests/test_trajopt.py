@@ -18,6 +18,8 @@ from ptdm_jax import scene as scene_lib
 CAPACITY = (8, 1, 1)
 CONFIG = classical.ClassicalConfig()
 Q0 = [0.0] * 7
+# rest-to-rest time of the 5 m straight drive used below, at the robot's speed and acceleration limits
+STRAIGHT_OPTIMUM = float(trajopt.trapezoid_time(5.0, robot.DDMOMA.max_speed, robot.DDMOMA.max_accel))
 
 
 def _problem(boxes, start, goal):
@@ -58,7 +60,17 @@ def _check_independently(scene, traj, robot_spec=robot.DDMOMA):
   return states
 
 
+def _seed(lateral, problem, config):
+  """Optimiser variables of a 32-waypoint seed from (-2.5, 0) to (2.5, 0) with y = lateral(x), arm at rest."""
+  x = np.linspace(-2.5, 2.5, 32)
+  path = np.zeros((32, 10), np.float32)
+  path[:, 0], path[:, 1] = x, lateral(x)
+  yaw, reverse = classical.headings(jnp.asarray(path[:, :2]), 0.0, 0.0)
+  return trajopt.initial_guess(jnp.asarray(path).at[:, 2].set(yaw), problem, config, reverse)
+
+
 def test_trapezoid_time_of_a_5m_drive():
+  # 1 m/s cruise after a 1.25 s ramp each way: 5 m / 1 m/s + 1 m/s / 0.8 m/s^2
   assert abs(float(trajopt.trapezoid_time(5.0, 1.0, 0.8)) - 6.25) < 1e-6
 
 
@@ -69,7 +81,7 @@ def test_straight_drive_is_near_time_optimal():
   best = int(out.result.best)
   assert float(out.result.assessment.worst_limit_ratio[best]) <= 1.01
   duration = float(traj.duration)
-  assert 6.25 <= duration * 1.01 and duration <= 1.10 * 6.25, duration
+  assert STRAIGHT_OPTIMUM <= duration * 1.01 and duration <= 1.10 * STRAIGHT_OPTIMUM, duration
   states = _check_independently(scene, traj)
   np.testing.assert_allclose(states[-1, :2], [2.5, 0.0], atol=0.011)
 
@@ -88,17 +100,12 @@ def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
   # still reach the trapezoidal optimum. The detours keep their screened state.
   scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
   config = dataclasses.replace(CONFIG.trajopt, survivors=1)
-  seeds = []
-  for bulge in (0.0, 1.5, -1.5, 2.5):
-    x = np.linspace(-2.5, 2.5, 32)
-    path = np.zeros((32, 10), np.float32)
-    path[:, 0], path[:, 1] = x, bulge * (1.0 - (x / 2.5) ** 2)
-    yaw, reverse = classical.headings(jnp.asarray(path[:, :2]), 0.0, 0.0)
-    seeds.append(trajopt.initial_guess(jnp.asarray(path).at[:, 2].set(yaw), problem, config, reverse))
+  seeds = [_seed(lambda x, bulge=bulge: bulge * (1.0 - (x / 2.5) ** 2), problem, config)
+           for bulge in (0.0, 1.5, -1.5, 2.5)]
   params, candidates = jax.tree.map(lambda *a: jnp.stack(a), *seeds)
   result = jax.jit(trajopt.optimize, static_argnums=3)(problem, params, candidates, config)
   assert bool(result.success) and int(result.best) == 0
-  assert float(result.assessment.duration[0]) <= 1.10 * 6.25
+  assert float(result.assessment.duration[0]) <= 1.10 * STRAIGHT_OPTIMUM
   assert result.params.interior.shape[0] == 4 and np.all(np.isfinite(np.asarray(result.params.interior)))
   # the detours stopped after the screen, longer than the straight drive
   assert np.all(np.asarray(result.assessment.duration[1:]) > float(result.assessment.duration[0]))
@@ -109,19 +116,15 @@ def test_polishing_shortens_the_accepted_plan():
   # polish runs the accepted plan on towards the trapezoidal optimum, never making it slower or infeasible.
   scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
   early = trajopt.TrajOptConfig(converged_fraction=0.05)
-  x = np.linspace(-2.5, 2.5, 32)
-  path = np.zeros((32, 10), np.float32)
-  path[:, 0], path[:, 1] = x, 0.6 * np.sin(np.pi * (x + 2.5) / 2.5)
-  yaw, reverse = classical.headings(jnp.asarray(path[:, :2]), 0.0, 0.0)
-  params, candidate = jax.tree.map(lambda a: a[None], trajopt.initial_guess(
-      jnp.asarray(path).at[:, 2].set(yaw), problem, early, reverse))
+  wavy = _seed(lambda x: 0.6 * np.sin(np.pi * (x + 2.5) / 2.5), problem, early)
+  params, candidate = jax.tree.map(lambda a: a[None], wavy)
   optimize = jax.jit(trajopt.optimize, static_argnums=3)
   accepted = optimize(problem, params, candidate, early)
   polished = optimize(problem, params, candidate, dataclasses.replace(early, polish_iterations=200))
   assert bool(accepted.success) and bool(polished.success)
   before, after = float(accepted.assessment.duration[0]), float(polished.assessment.duration[0])
   assert int(polished.iterations) > int(accepted.iterations)
-  assert after < before and after <= 1.10 * 6.25, (before, after)  # seen: 7.30 -> 6.79 s
+  assert after < before and after <= 1.10 * STRAIGHT_OPTIMUM, (before, after)  # seen: 7.30 -> 6.79 s
   _check_independently(scene, trajopt.best_trajectory(polished, candidate, problem))
 
 
