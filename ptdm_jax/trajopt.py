@@ -41,6 +41,9 @@ class TrajOptConfig:
   # cost run on (0 keeps all): on a CPU each evaluation costs about linearly in candidates.
   survivors: int = 0
   screen_iterations: int = 20
+  # While none of them passes, the next `survivors` by screened cost run on in turn, up to this many groups in all
+  # (0: until every candidate has run): a failure costs more time, a success as much as before.
+  survivor_groups: int = 1
   # Polishing: once a candidate is accepted, it alone runs on for up to this many iterations, until its cost improves
   # by less than `polish_fraction` per check, and its polished point replaces it if that passes and is no slower.
   # An early `converged_fraction` finds a plan fast; polishing shortens it at one candidate's cost per evaluation.
@@ -526,17 +529,33 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     screened = run(state, candidates, config.screen_iterations, config.screen_iterations)  # one block
     # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
     # remains the answer if no survivor passes.
-    keep = jnp.argsort(screened.cost)[:config.survivors]
-    pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
-    survivors = pick(screened._replace(iteration=None))._replace(iteration=jnp.asarray(0))  # None: not picked
-    kept = run(survivors, pick(candidates), config.max_iterations - screened.iteration, config.check_every)
-    final = complete(kept, pick(candidates))
-    # The screened-out candidates are measured only when no survivor passes, to give the answer then.
-    others = jax.lax.cond(jnp.any(final.feasible), lambda: screened.assessment, lambda: complete(screened, candidates))
-    put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
-    progress = screened._replace(search=put(screened.search, kept.search), multiplier=put(screened.multiplier,
-                                 kept.multiplier), penalty=put(screened.penalty, kept.penalty))
-    assessment, iterations = put(others, final), screened.iteration + kept.iteration
+    ranked = jnp.argsort(screened.cost)
+    groups = num_candidates // config.survivors
+    groups = min(config.survivor_groups, groups) if config.survivor_groups else groups
+
+    def attempt(carry):
+      """The next `survivors` candidates by screened cost run on from the screen."""
+      progress, assessment, tried, iterations, group = carry
+      keep = jax.lax.dynamic_slice(ranked, (group * config.survivors,), (config.survivors,))
+      pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
+      put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
+      part = pick(progress._replace(iteration=None))._replace(iteration=jnp.asarray(0))  # None: not picked
+      kept = run(part, pick(candidates), config.max_iterations - config.screen_iterations, config.check_every)
+      progress = progress._replace(search=put(progress.search, kept.search), multiplier=put(progress.multiplier,
+                                   kept.multiplier), penalty=put(progress.penalty, kept.penalty))
+      return (progress, put(assessment, complete(kept, pick(candidates))), tried.at[keep].set(True),
+              iterations + kept.iteration, group + 1)
+
+    def another(carry):
+      _, assessment, tried, _, group = carry
+      return (group == 0) | ((group < groups) & ~jnp.any(assessment.feasible & tried))
+
+    progress, assessment, tried, iterations, _ = jax.lax.while_loop(
+        another, attempt, (screened, screened.assessment, jnp.zeros(num_candidates, bool), screened.iteration, jnp.asarray(0)))
+    # The candidates that did not run on are measured only when none that did passes, to give the answer then.
+    assessment = jax.lax.cond(
+        jnp.any(assessment.feasible & tried), lambda: assessment,
+        lambda: jax.tree.map(lambda a, b: jnp.where(tried, a, b), assessment, complete(screened, candidates)))
   else:
     progress = run(state, candidates, config.max_iterations, config.check_every)
     assessment, iterations = complete(progress, candidates), progress.iteration

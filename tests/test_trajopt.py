@@ -95,20 +95,28 @@ def test_box_in_the_way_is_avoided():
 
 
 def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
-  # Straight drive: a straight seed and three detours through y = +-1.5 m and y = 2.5 m; the last is already
-  # feasible at the screen (slow, 24 s) but costs more than the straight seed, which is kept alone and must
-  # still reach the trapezoidal optimum. The detours keep their screened state.
+  # Straight drive: a straight seed and three detours through y = +-1.5 m and y = 2.5 m; the straight seed costs
+  # least at the screen and is kept alone, and must still reach the trapezoidal optimum. The detours keep their
+  # screened state.
   scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
-  config = dataclasses.replace(CONFIG.trajopt, survivors=1)
+  config = dataclasses.replace(CONFIG.trajopt, survivors=1, survivor_groups=2)
   seeds = [_seed(lambda x, bulge=bulge: bulge * (1.0 - (x / 2.5) ** 2), problem, config)
            for bulge in (0.0, 1.5, -1.5, 2.5)]
   params, candidates = jax.tree.map(lambda *a: jnp.stack(a), *seeds)
-  result = jax.jit(trajopt.optimize, static_argnums=3)(problem, params, candidates, config)
+  optimize = jax.jit(trajopt.optimize, static_argnums=3)
+  result = optimize(problem, params, candidates, config)
   assert bool(result.success) and int(result.best) == 0
   assert float(result.assessment.duration[0]) <= 1.10 * STRAIGHT_OPTIMUM
   assert result.params.interior.shape[0] == 4 and np.all(np.isfinite(np.asarray(result.params.interior)))
-  # the detours stopped after the screen, longer than the straight drive
+  # the detours stopped after the screen, longer than the straight drive (the first group passed: no second)
   assert np.all(np.asarray(result.assessment.duration[1:]) > float(result.assessment.duration[0]))
+
+  # The straight seed marked inactive (never accepted, like a padding candidate) survives the screen and cannot
+  # pass: the second group, the next seed by cost (a 1.5 m detour), runs on and straightens to the optimum too.
+  handed_over = optimize(problem, params, dataclasses.replace(candidates, active=jnp.array([False, True, True, True])),
+                         config)
+  assert bool(handed_over.success) and int(handed_over.best) in (1, 2), handed_over.best
+  assert float(handed_over.assessment.duration[handed_over.best]) <= 1.10 * STRAIGHT_OPTIMUM
 
 
 def test_polishing_shortens_the_accepted_plan():
