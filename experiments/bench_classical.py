@@ -3,8 +3,9 @@
   python -m experiments.bench_classical [--num 200] [--families cuboids,mixed,indoor] [--batch 64]
 
 Success is strict: the planner's own verdict (acceptance test, exact check of every 0.01 s state), then
-the MJX referee on every 0.01 s state (whole body against the scene and self-collision), untimed. T.P. is timed one problem at a time (batch 1).
-With --batch > 1 the same problems are also planned in batches for a throughput figure (plans/s).
+the MJX referee on every 0.01 s state (whole body against the scene and self-collision), untimed. T.P. is timed
+one problem at a time (batch 1). With --batch > 1 the same problems are also planned in batches for a
+throughput figure (plans/s).
 Writes results/classical_<device>.json.
 """
 

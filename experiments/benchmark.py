@@ -72,7 +72,8 @@ def row_of(problems, outputs) -> dict:
 
 
 def print_table(result: dict) -> None:
-  header = f"{'family':8} {'method':15} {'S.R.%':>6} {'T.P.med ms':>11} {'T.P.p95 ms':>11} {'T.D. s':>7} {'P.R.':>6} {'D.S.':>6}"
+  header = (f"{'family':8} {'method':15} {'S.R.%':>6} {'T.P.med ms':>11} {'T.P.p95 ms':>11} {'T.D. s':>7} "
+            f"{'P.R.':>6} {'D.S.':>6}")
   print(header)
   print("-" * len(header))
   for family, rows in result["families"].items():

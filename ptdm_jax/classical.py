@@ -114,7 +114,8 @@ def headings(xy: jax.Array, start_yaw: jax.Array, goal_yaw: jax.Array) -> tuple[
   tangent = jnp.arctan2(delta[:, 1], delta[:, 0])
   tangent = jnp.unwrap(jnp.concatenate([tangent, tangent[-1:]]))
   wrap = lambda a: jnp.remainder(a + jnp.pi, 2 * jnp.pi) - jnp.pi
-  turning = lambda offset: jnp.abs(wrap(tangent[0] + offset - start_yaw)) + jnp.abs(wrap(goal_yaw - tangent[-1] - offset))
+  turning = lambda offset: (jnp.abs(wrap(tangent[0] + offset - start_yaw))
+                            + jnp.abs(wrap(goal_yaw - tangent[-1] - offset)))
   reverse = turning(jnp.pi) < turning(0.0)
   yaw = tangent + jnp.where(reverse, jnp.pi, 0.0)
   # Begin exactly at the start heading (on the branch nearest the first tangent) and end at the goal's.

@@ -550,8 +550,8 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       _, assessment, tried, _, group = carry
       return (group == 0) | ((group < groups) & ~jnp.any(assessment.feasible & tried))
 
-    progress, assessment, tried, iterations, _ = jax.lax.while_loop(
-        another, attempt, (screened, screened.assessment, jnp.zeros(num_candidates, bool), screened.iteration, jnp.asarray(0)))
+    first = (screened, screened.assessment, jnp.zeros(num_candidates, bool), screened.iteration, jnp.asarray(0))
+    progress, assessment, tried, iterations, _ = jax.lax.while_loop(another, attempt, first)
     # The candidates that did not run on are measured only when none that did passes, to give the answer then.
     assessment = jax.lax.cond(
         jnp.any(assessment.feasible & tried), lambda: assessment,

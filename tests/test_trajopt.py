@@ -155,7 +155,8 @@ def test_arm_height_bar_forces_the_arm_down():
   assert bool(out.result.success)
   states = _check_independently(scene, traj)
   under = states[np.abs(states[:, 0]) < 0.2]
-  tops = jax.vmap(robot.sphere_centres)(jnp.asarray(under, jnp.float32))[..., 2] + np.asarray(robot.DDMOMA.sphere_radius)
+  tops = (jax.vmap(robot.sphere_centres)(jnp.asarray(under, jnp.float32))[..., 2]
+          + np.asarray(robot.DDMOMA.sphere_radius))
   assert np.max(tops) < 0.6
 
 
