@@ -532,10 +532,12 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     ranked = jnp.argsort(screened.cost)
     groups = num_candidates // config.survivors
     groups = min(config.survivor_groups, groups) if config.survivor_groups else groups
+    rank = jnp.argsort(ranked)
+    tried = lambda group: rank < group * config.survivors  # the candidates the first `group` groups ran on
 
     def attempt(carry):
       """The next `survivors` candidates by screened cost run on from the screen."""
-      progress, assessment, tried, iterations, group = carry
+      progress, assessment, iterations, group = carry
       keep = jax.lax.dynamic_slice(ranked, (group * config.survivors,), (config.survivors,))
       pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
       put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
@@ -543,19 +545,19 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       kept = run(part, pick(candidates), config.max_iterations - config.screen_iterations, config.check_every)
       progress = progress._replace(search=put(progress.search, kept.search), multiplier=put(progress.multiplier,
                                    kept.multiplier), penalty=put(progress.penalty, kept.penalty))
-      return (progress, put(assessment, complete(kept, pick(candidates))), tried.at[keep].set(True),
-              iterations + kept.iteration, group + 1)
+      return progress, put(assessment, complete(kept, pick(candidates))), iterations + kept.iteration, group + 1
 
     def another(carry):
-      _, assessment, tried, _, group = carry
-      return (group == 0) | ((group < groups) & ~jnp.any(assessment.feasible & tried))
+      _, assessment, _, group = carry
+      return (group == 0) | ((group < groups) & ~jnp.any(assessment.feasible & tried(group)))
 
-    first = (screened, screened.assessment, jnp.zeros(num_candidates, bool), screened.iteration, jnp.asarray(0))
-    progress, assessment, tried, iterations, _ = jax.lax.while_loop(another, attempt, first)
+    first = (screened, screened.assessment, screened.iteration, jnp.asarray(0))
+    progress, assessment, iterations, group = jax.lax.while_loop(another, attempt, first)
+    ran = tried(group)
     # The candidates that did not run on are measured only when none that did passes, to give the answer then.
     assessment = jax.lax.cond(
-        jnp.any(assessment.feasible & tried), lambda: assessment,
-        lambda: jax.tree.map(lambda a, b: jnp.where(tried, a, b), assessment, complete(screened, candidates)))
+        jnp.any(assessment.feasible & ran), lambda: assessment,
+        lambda: jax.tree.map(lambda a, b: jnp.where(ran, a, b), assessment, complete(screened, candidates)))
   else:
     progress = run(state, candidates, config.max_iterations, config.check_every)
     assessment, iterations = complete(progress, candidates), progress.iteration
