@@ -212,24 +212,29 @@ class Engine:
     # The first chunk includes compilation; the steady rate is measured over the chunks after it.
     first_chunk_seconds, made_after_first = None, 0
     with tqdm(total=num, initial=min(total, num), unit="traj", disable=not progress, file=sys.stderr) as bar:
-      while total < num:
-        path = data_lib.shard_path(out_dir, index)
-        if os.path.basename(path) not in have:
-          shard = self.chunk(index)
-          data_lib.write_shard(path, shard)
-          total += len(shard)
-          made += len(shard)
-          if first_chunk_seconds is None:
-            first_chunk_seconds = time.perf_counter() - started
-          else:
-            made_after_first += len(shard)
-          bar.update(min(len(shard), max(0, num - bar.n)))
-          rate = made / (time.perf_counter() - started)
-          bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
-          if max_seconds is not None and time.perf_counter() - started > max_seconds:
-            print(f"stopping: max_seconds = {max_seconds} reached with {total} valid samples", file=sys.stderr)
-            break
-        index += num_workers
+      # Ctrl-C stops between or inside chunks: the shards already written stay, and the index and summary are
+      # still written.
+      try:
+        while total < num:
+          path = data_lib.shard_path(out_dir, index)
+          if os.path.basename(path) not in have:
+            shard = self.chunk(index)
+            data_lib.write_shard(path, shard)
+            total += len(shard)
+            made += len(shard)
+            if first_chunk_seconds is None:
+              first_chunk_seconds = time.perf_counter() - started
+            else:
+              made_after_first += len(shard)
+            bar.update(min(len(shard), max(0, num - bar.n)))
+            rate = made / (time.perf_counter() - started)
+            bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
+            if max_seconds is not None and time.perf_counter() - started > max_seconds:
+              print(f"stopping: max_seconds = {max_seconds} reached with {total} valid samples", file=sys.stderr)
+              break
+          index += num_workers
+      except KeyboardInterrupt:
+        print(f"interrupted with {total} valid samples", file=sys.stderr)
     elapsed = time.perf_counter() - started
     steady = elapsed - (first_chunk_seconds or 0.0)
     summary = {"family": self.family, "worker": worker, "valid": total, "generated_now": made, "seconds": elapsed,

@@ -1,9 +1,12 @@
-"""The data engine's referee triage: which dense states MJX re-checks (host-side mask, no compilation)."""
+"""The data engine: its referee triage (which dense states MJX re-checks; host-side) and interrupted runs."""
+
+import json
 
 import numpy as np
 import pytest
 
 from envgen import generate
+from ptdm_jax import data as data_lib
 
 
 def test_referee_mask_checks_near_states_audit_steps_and_nothing_past_the_end():
@@ -29,3 +32,24 @@ def test_referee_mask_checks_near_states_audit_steps_and_nothing_past_the_end():
 def test_engine_rejects_a_zero_audit_step():
   with pytest.raises(ValueError, match="audit_every"):
     generate.Engine("cuboids", generate.EngineConfig(batch=4, audit_every=0))
+
+
+def test_an_interrupted_run_keeps_its_shards_and_writes_index_and_summary(tmp_path, monkeypatch):
+  """Ctrl-C in the second chunk: the first chunk's shard stays, and run() still returns the summary and indexes it."""
+  shard = data_lib.read_shard(data_lib.shard_files("assets/data/cuboids-tiny")[0])
+  engine = generate.Engine("cuboids", generate.EngineConfig(batch=4))
+  calls = []
+
+  def chunk(index):
+    calls.append(index)
+    if len(calls) > 1:
+      raise KeyboardInterrupt
+    return shard
+
+  monkeypatch.setattr(engine, "chunk", chunk)
+  summary = engine.run(10 * len(shard), str(tmp_path), progress=False)
+  assert calls == [0, 1]
+  assert summary["valid"] == summary["generated_now"] == len(shard)
+  assert [f.split("/")[-1] for f in data_lib.shard_files(str(tmp_path))] == ["shard-00000.npz"]
+  with open(tmp_path / data_lib.INDEX_FILE) as f:
+    assert json.load(f)["samples"] == len(shard)
