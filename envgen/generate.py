@@ -216,23 +216,24 @@ class Engine:
       # still written.
       try:
         while total < num:
-          path = data_lib.shard_path(out_dir, index)
-          if os.path.basename(path) not in have:
-            shard = self.chunk(index)
-            data_lib.write_shard(path, shard)
-            total += len(shard)
-            made += len(shard)
-            if first_chunk_seconds is None:
-              first_chunk_seconds = time.perf_counter() - started
-            else:
-              made_after_first += len(shard)
-            bar.update(min(len(shard), max(0, num - bar.n)))
-            rate = made / (time.perf_counter() - started)
-            bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
-            if max_seconds is not None and time.perf_counter() - started > max_seconds:
-              print(f"stopping: max_seconds = {max_seconds} reached with {total} valid samples", file=sys.stderr)
-              break
+          path, chunk_index = data_lib.shard_path(out_dir, index), index
           index += num_workers
+          if os.path.basename(path) in have:
+            continue
+          shard = self.chunk(chunk_index)
+          data_lib.write_shard(path, shard)
+          total += len(shard)
+          made += len(shard)
+          if first_chunk_seconds is None:
+            first_chunk_seconds = time.perf_counter() - started
+          else:
+            made_after_first += len(shard)
+          bar.update(min(len(shard), max(0, num - bar.n)))
+          rate = made / (time.perf_counter() - started)
+          bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
+          if max_seconds is not None and time.perf_counter() - started > max_seconds:
+            print(f"stopping: max_seconds = {max_seconds} reached with {total} valid samples", file=sys.stderr)
+            break
       except KeyboardInterrupt:
         print(f"interrupted with {total} valid samples", file=sys.stderr)
     elapsed = time.perf_counter() - started

@@ -1,11 +1,13 @@
 """The data engine: its referee triage (which dense states MJX re-checks; host-side) and interrupted runs."""
 
 import json
+import os
 
 import numpy as np
 import pytest
 
 from envgen import generate
+from experiments import configs
 from ptdm_jax import data as data_lib
 
 
@@ -36,7 +38,7 @@ def test_engine_rejects_a_zero_audit_step():
 
 def test_an_interrupted_run_keeps_its_shards_and_writes_index_and_summary(tmp_path, monkeypatch):
   """Ctrl-C in the second chunk: the first chunk's shard stays, and run() still returns the summary and indexes it."""
-  shard = data_lib.read_shard(data_lib.shard_files("assets/data/cuboids-tiny")[0])
+  shard = data_lib.read_shard(data_lib.shard_files(configs.get("cuboids:smoke").data.dir)[0])
   engine = generate.Engine("cuboids", generate.EngineConfig(batch=4))
   calls = []
 
@@ -50,6 +52,6 @@ def test_an_interrupted_run_keeps_its_shards_and_writes_index_and_summary(tmp_pa
   summary = engine.run(10 * len(shard), str(tmp_path), progress=False)
   assert calls == [0, 1]
   assert summary["valid"] == summary["generated_now"] == len(shard)
-  assert [f.split("/")[-1] for f in data_lib.shard_files(str(tmp_path))] == ["shard-00000.npz"]
+  assert [os.path.basename(f) for f in data_lib.shard_files(str(tmp_path))] == ["shard-00000.npz"]
   with open(tmp_path / data_lib.INDEX_FILE) as f:
     assert json.load(f)["samples"] == len(shard)
