@@ -5,7 +5,12 @@ tests over pytest-xdist's workers."""
 import os
 import tempfile
 
-import jax
+# Tests compile far more than they compute: LLVM's level-0 backend compiles CPU programs ~30 % faster (the
+# 4-device check: 155 s instead of 206 s), and the results agree within the tests' tolerances. Set before
+# JAX starts its backend; subprocesses (the 4-device check, the notebook) inherit it.
+os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_backend_optimization_level=0".strip()
+
+import jax  # noqa: E402
 import pytest
 
 from envgen import synthetic

@@ -8,7 +8,8 @@ import sys
 
 
 def test_four_devices_match_one_and_checkpoints_cross_meshes(tmp_path):
-  env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu")
+  env = dict(os.environ, XLA_FLAGS=f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count=4",
+             JAX_PLATFORMS="cpu")
   script = os.path.join(os.path.dirname(__file__), "scripts", "scaleout_check.py")
   root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
   proc = subprocess.run([sys.executable, script, str(tmp_path)], env=env, cwd=root, capture_output=True,
