@@ -211,6 +211,7 @@ class Engine:
     index, started, made = worker, time.perf_counter(), 0
     # The first chunk includes compilation; the steady rate is measured over the chunks after it.
     first_chunk_seconds, made_after_first = None, 0
+    stopped = "done"  # or why the run ended before `num`: "max_seconds", "interrupted"
     with tqdm(total=num, initial=min(total, num), unit="traj", disable=not progress, file=sys.stderr) as bar:
       # Ctrl-C stops between or inside chunks: the shards already written stay, and the index and summary are
       # still written.
@@ -231,15 +232,17 @@ class Engine:
           bar.update(min(len(shard), max(0, num - bar.n)))
           rate = made / (time.perf_counter() - started)
           bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
-          if max_seconds is not None and time.perf_counter() - started > max_seconds:
+          if max_seconds is not None and total < num and time.perf_counter() - started > max_seconds:
             print(f"stopping: max_seconds = {max_seconds} reached with {total} valid samples", file=sys.stderr)
+            stopped = "max_seconds"
             break
       except KeyboardInterrupt:
         print(f"interrupted with {total} valid samples", file=sys.stderr)
+        stopped = "interrupted"
     elapsed = time.perf_counter() - started
     steady = elapsed - (first_chunk_seconds or 0.0)
-    summary = {"family": self.family, "worker": worker, "valid": total, "generated_now": made, "seconds": elapsed,
-               "valid_per_second": made / elapsed if elapsed > 0 else None,
+    summary = {"family": self.family, "worker": worker, "valid": total, "generated_now": made, "stopped": stopped,
+               "seconds": elapsed, "valid_per_second": made / elapsed if elapsed > 0 else None,
                "first_chunk_seconds": first_chunk_seconds,
                "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
                "batch": self.config.batch,

@@ -51,7 +51,18 @@ def test_an_interrupted_run_keeps_its_shards_and_writes_index_and_summary(tmp_pa
   monkeypatch.setattr(engine, "chunk", chunk)
   summary = engine.run(10 * len(shard), str(tmp_path), progress=False)
   assert calls == [0, 1]
-  assert summary["valid"] == summary["generated_now"] == len(shard)
+  assert summary["valid"] == summary["generated_now"] == len(shard) and summary["stopped"] == "interrupted"
   assert [os.path.basename(f) for f in data_lib.shard_files(str(tmp_path))] == ["shard-00000.npz"]
   with open(tmp_path / data_lib.INDEX_FILE) as f:
     assert json.load(f)["samples"] == len(shard)
+
+
+def test_the_summary_says_why_a_run_stopped(tmp_path, monkeypatch):
+  """A run that reaches `num` says "done"; one time-boxed short of it says "max_seconds" after its first chunk."""
+  shard = data_lib.read_shard(data_lib.shard_files(configs.get("cuboids:smoke").data.dir)[0])
+  engine = generate.Engine("cuboids", generate.EngineConfig(batch=4))
+  monkeypatch.setattr(engine, "chunk", lambda index: shard)
+  boxed = engine.run(2 * len(shard), str(tmp_path), progress=False, max_seconds=0.0)
+  assert boxed["stopped"] == "max_seconds" and boxed["valid"] == len(shard)
+  resumed = engine.run(2 * len(shard), str(tmp_path), progress=False)
+  assert resumed["stopped"] == "done" and resumed["valid"] == 2 * len(shard) and resumed["generated_now"] == len(shard)
