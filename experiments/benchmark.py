@@ -38,7 +38,7 @@ def make_planner(method: str, family: str, args) -> planner_lib.Planner:
   if method in planner_lib.LEARNED_METHODS:
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
-    kwargs = dict(checkpoint=checkpoint, family=family, num_samples=args.samples)
+    kwargs = dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts)
   return planner_lib.Planner(method, **kwargs)
 
 
@@ -142,6 +142,8 @@ def main(argv=None) -> int:
   parser.add_argument("--num", type=int, default=None, help="held-out problems per family (default: 1000 on "
                       "a GPU, 4 on a CPU)")
   parser.add_argument("--samples", type=int, default=5, help="network samples per query (learned methods)")
+  parser.add_argument("--attempts", type=int, default=1, help="rounds of samples per query (learned methods): "
+                      "a failed round is retried with the next primitives, anchors or noise")
   parser.add_argument("--sample-counts", default="2,3,4,5,6", help="sample counts of the D.S./T.P. sweep")
   parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep "
                       "(default: 20 on a GPU, 0 = no sweep on a CPU, where each count is another compile)")
@@ -162,7 +164,7 @@ def main(argv=None) -> int:
 
   began = time.perf_counter()
   result = {"device": benchmarking.device_name(), "seed": args.seed, "num": num, "samples": args.samples,
-            "batch": args.batch, "families": {}}
+            "attempts": args.attempts, "batch": args.batch, "families": {}}
   # Classical first: P.R. divides by its durations.
   order = sorted(methods, key=lambda m: m != "classical")
   for family in args.families.split(","):

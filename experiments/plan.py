@@ -56,12 +56,14 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--family", default="cuboids", help="learned methods: whose shipped checkpoint to use")
   parser.add_argument("--checkpoint", default=None, help="learned methods: a model folder")
   parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")
+  parser.add_argument("--attempts", type=int, default=1, help="learned methods: rounds of samples per query (a "
+                      "failed round is retried with the next primitives, anchors or noise)")
   args = parser.parse_args(argv)
   if args.batch_size < 1:
     parser.error("--batch-size must be >= 1")
   kwargs = {}
   if args.method in planner_lib.LEARNED_METHODS:
-    kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples)
+    kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts)
   try:
     planner = planner_lib.Planner(args.method, fallback=args.fallback, **kwargs)
   except ValueError as err:

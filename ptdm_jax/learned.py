@@ -60,11 +60,12 @@ def _to_world(model: LearnedModel, paths_standardised: jax.Array, start: jax.Arr
 
 
 def sample_ptdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, key, num_samples: int,
-                num_steps: int = 2) -> jax.Array:
-  """(num_samples, 64, 10) paths: the top primitives by predicted probability, each noised to the
-  truncation step and denoised in `num_steps` DDIM steps."""
+                num_steps: int = 2, first: jax.Array | int = 0) -> jax.Array:
+  """(num_samples, 64, 10) paths: the primitives of probability ranks first, first + 1, ... (a retry takes
+  the next ones; `first` may be traced), each noised to the truncation step and denoised in `num_steps`
+  DDIM steps."""
   condition, logits = encode(model, inputs)
-  _, top = jax.lax.top_k(logits, num_samples)
+  top = jax.lax.dynamic_slice_in_dim(jax.lax.top_k(logits, logits.shape[-1])[1], first, num_samples)
   k_noise, k_chain = jax.random.split(key)
   noise = jax.random.normal(k_noise, (num_samples,) + model.library.paths.shape[1:])
   x_start = jax.vmap(diffusion.ptdm_start, (None, 0, None, 0))(
@@ -84,9 +85,9 @@ def sample_ddpm(model: LearnedModel, inputs: features.TaskInputs, start, goal, k
 
 
 def sample_atdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, key, num_samples: int,
-                num_steps: int = 2, scene: scene_lib.Scene | None = None) -> jax.Array:
+                num_steps: int = 2, scene: scene_lib.Scene | None = None, first: jax.Array | int = 0) -> jax.Array:
   """(num_samples, 64, 10) paths, anchor-based (DiffusionDrive-style): every primitive is noised and
-  denoised, each result is scored, the best `num_samples` are kept. The score is the safe loss on the
+  denoised, each result is scored, those of score ranks first, first + 1, ... are kept. The score is the safe loss on the
   scene plus the path's base length in the shot frame (lower is better); with no scene, the classifier's
   probability of the anchor."""
   condition, logits = encode(model, inputs)
@@ -103,8 +104,7 @@ def sample_atdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, k
     shot = primitives.unstandardise(model.normaliser, denoised)
     length = jnp.sum(jnp.linalg.norm(jnp.diff(shot[..., :2], axis=-2), axis=-1), axis=-1)
     score = -(jax.vmap(losses.safe_loss, (None, 0))(scene, paths) + length)
-  _, best = jax.lax.top_k(score, num_samples)
-  return paths[best]
+  return paths[jax.lax.dynamic_slice_in_dim(jax.lax.top_k(score, score.shape[-1])[1], first, num_samples)]
 
 
 def prune(path: jax.Array, spacing: float) -> jax.Array:

@@ -90,11 +90,16 @@ def vmap_unless_single(f: Callable, in_axes: tuple) -> Callable:
 
 
 class Method:
-  """A planning method: `solve(problems)` maps a batch of PlanningProblems to optimiser results."""
+  """A planning method: `solve(problems, attempt)` maps a batch of PlanningProblems to optimiser results.
+
+  A method with `attempts` > 1 has other candidates to offer: the planner solves the problems that attempt 0
+  failed again with attempt 1, and so on.
+  """
 
   name: str
+  attempts: int = 1
 
-  def solve(self, problems: trajopt.PlanningProblem) -> tuple[trajopt.Result, trajopt.Candidate]:
+  def solve(self, problems: trajopt.PlanningProblem, attempt: int = 0) -> tuple[trajopt.Result, trajopt.Candidate]:
     raise NotImplementedError
 
   def replicate(self, sharding: jax.sharding.Sharding) -> None:
@@ -111,7 +116,7 @@ class ClassicalMethod(Method):
     self.config = config
     self._solve = jax.jit(vmap_unless_single(classical.plan, (0, None)), static_argnums=1)
 
-  def solve(self, problems):
+  def solve(self, problems, attempt=0):
     out = self._solve(problems, self.config)
     return out.result, out.candidates
 
@@ -152,39 +157,48 @@ class LearnedMethod(Method):
   `name` picks the sampler (ptdm: top-K primitives, 2 DDIM steps; atdm: all anchors denoised, best K kept;
   ddpm: Gaussian start, `ddpm_steps` DDIM steps, by default the checkpoint's `diffusion.ddpm_sample_steps`)
   and checks the checkpoint was trained for it.
+
+  With `attempts` > 1, a problem none of whose candidates passes is tried again with the next `num_samples`
+  primitives by probability (ATDM: the next anchors by score; DDPM: fresh noise), up to `attempts` rounds in
+  all: a failure costs more time, a success as much as before.
   """
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
                num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int | None = None,
-               trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0):
+               trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0, attempts: int = 1):
     sampler, encoder, mode = LEARNED_METHODS[name]
     checkpoint = checkpoint or shipped_checkpoint(name, family)
     self.name = name
     self.model, self.model_config = checkpoint_lib.load_model(
         checkpoint, {"model.encoder": encoder, "diffusion.mode": mode})
-    if not 1 <= num_samples <= self.model.library.paths.shape[0]:
-      raise ValueError(f"num_samples: {num_samples} is not in 1..{self.model.library.paths.shape[0]}")
-    self.sampler, self.num_samples, self.spacings = sampler, num_samples, tuple(spacings)
+    library_size = self.model.library.paths.shape[0]
+    if not 1 <= num_samples <= library_size:
+      raise ValueError(f"num_samples: {num_samples} is not in 1..{library_size}")
+    if attempts < 1 or (sampler != "ddpm" and attempts * num_samples > library_size):
+      raise ValueError(f"attempts: {attempts} rounds of {num_samples} samples need 1 to {library_size} "
+                       f"primitives; this model has {library_size}")
+    self.sampler, self.num_samples, self.spacings, self.attempts = sampler, num_samples, tuple(spacings), attempts
     self.ddpm_steps = self.model_config.diffusion.ddpm_sample_steps if ddpm_steps is None else ddpm_steps
     self.config, self.key = trajopt_config, jax.random.key(seed)
-    self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None)))
-    self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None))(
-        model, problems, key, n), static_argnums=3)
+    self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None, None)))
+    self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None, None))(
+        model, problems, key, n, 0), static_argnums=3)
 
-  def _sample_one(self, model, problem: trajopt.PlanningProblem, key, num_samples: int):
+  def _sample_one(self, model, problem: trajopt.PlanningProblem, key, num_samples: int, first):
     k_points, k_sample = jax.random.split(key)
     inputs = features.task_inputs(problem.scene, k_points, problem.start, problem.goal,
                                   self.model_config.num_points)
     args = (model, inputs, problem.start, problem.goal, k_sample, num_samples)
     if self.sampler == "ptdm":
-      return learned.sample_ptdm(*args, num_steps=self.model_config.diffusion.sample_steps)
+      return learned.sample_ptdm(*args, num_steps=self.model_config.diffusion.sample_steps, first=first)
     if self.sampler == "atdm":
-      return learned.sample_atdm(*args, num_steps=self.model_config.diffusion.sample_steps, scene=problem.scene)
+      return learned.sample_atdm(*args, num_steps=self.model_config.diffusion.sample_steps, scene=problem.scene,
+                                 first=first)
     return learned.sample_ddpm(*args, num_steps=self.ddpm_steps)
 
-  def _seed_one(self, model, problem: trajopt.PlanningProblem, key):
+  def _seed_one(self, model, problem: trajopt.PlanningProblem, key, first):
     """The optimiser's variables and candidates from the network's pruned samples."""
-    paths = self._sample_one(model, problem, key, self.num_samples)
+    paths = self._sample_one(model, problem, key, self.num_samples, first)
     seeds = jnp.concatenate([jax.vmap(learned.prune, (0, None))(paths, s) for s in self.spacings])
     seeds = seeds.at[:, 0].set(problem.start).at[:, -1].set(problem.goal)
     yaw, reverse = jax.vmap(classical.headings, (0, None, None))(seeds[..., :2], problem.start[2], problem.goal[2])
@@ -192,9 +206,13 @@ class LearnedMethod(Method):
         seeds.at[..., 2].set(yaw), problem, self.config, reverse)
     return params, candidates
 
-  def solve(self, problems):
+  def solve(self, problems, attempt=0):
     split = len(problems.start.sharding.device_set) > 1
-    params, candidates = self._seed(self._replicated if split else self.model, problems, self.key)
+    # A retry draws fresh noise as well (DDPM's only source of new candidates); the rank offset is traced,
+    # so every attempt runs the same program.
+    key = jax.random.fold_in(self.key, attempt) if attempt else self.key
+    params, candidates = self._seed(self._replicated if split else self.model, problems, key,
+                                    jnp.int32(attempt * self.num_samples))
     return _optimize_candidates(problems, params, candidates, self.config), candidates
 
   def replicate(self, sharding):
@@ -225,6 +243,19 @@ def make_method(name: str, **kwargs) -> Method:
   if name not in METHODS:
     raise ValueError(f"method: unknown {name!r}; valid methods are {sorted(METHODS)}")
   return METHODS[name](**kwargs)
+
+
+@dataclasses.dataclass
+class _Outcome:
+  """A problem's plan so far: the last attempt's trajectory and verdict, the time and iterations of all."""
+
+  traj: traj_lib.Trajectory | None = None
+  states: np.ndarray | None = None
+  verdict: bool = False
+  reason: str | None = None
+  time_ms: float = 0.0
+  iterations: int = 0
+  attempt: int = 0
 
 
 class Planner:
@@ -308,38 +339,59 @@ class Planner:
     if isinstance(self.method, OmplMethod):
       return [self._plan_ompl(jax.tree.map(lambda x: x[i], problems), scene_lib.index_scene(batch, i), ids[i])
               for i in range(n)]
-    begin = time.perf_counter()
-    result, candidates = self.method.solve(problems)
-    # On the host, so that the per-problem work below runs once, not on every device of a split batch.
-    trajectories = jax.device_get(self._best(result, candidates, problems))
-    solve_time = time.perf_counter() - begin
+    outcome = [_Outcome() for _ in range(n)]
+    todo = list(range(n))
+    for attempt in range(self.method.attempts):
+      # A retry solves the failed problems, repeated to the batch's shape: the same compiled program.
+      rows = np.array(todo + todo[-1:] * (problems.start.shape[0] - len(todo)))
+      batch_problems = problems if attempt == 0 else jax.tree.map(lambda x: x[rows], problems)
+      if attempt and devices > 1:
+        batch_problems = jax.device_put(batch_problems, self._split)
+      begin = time.perf_counter()
+      result, candidates = self.method.solve(batch_problems, attempt)
+      # On the host, so that the per-problem work below runs once, not on every device of a split batch.
+      trajectories = jax.device_get(self._best(result, candidates, batch_problems))
+      solve_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
+      success, iterations = np.asarray(result.success), np.asarray(result.iterations)
+      for j, i in enumerate(todo):
+        begin = time.perf_counter()
+        traj = jax.tree.map(lambda x: x[j], trajectories)
+        states, verdict, reason = self._confirm(scene_lib.index_scene(batch, i), traj, bool(success[j]))
+        confirm_ms, o = 1e3 * (time.perf_counter() - begin), outcome[i]
+        outcome[i] = _Outcome(traj, states, verdict, reason, o.time_ms + solve_ms + confirm_ms,
+                              o.iterations + int(iterations[j]), attempt)
+      todo = [i for i in todo if not outcome[i].verdict]
+      if not todo:
+        break
 
     outputs = []
-    success, iterations = np.asarray(result.success), np.asarray(result.iterations)
-    for i in range(n):
-      begin = time.perf_counter()
-      traj = jax.tree.map(lambda x: x[i], trajectories)
-      states = traj_lib.states_every(traj, self.dt) if np.isfinite(float(traj.duration)) else None
-      verdict, reason = bool(success[i]), None if success[i] else "no candidate passed the optimiser's acceptance test"
+    for i, o in enumerate(outcome):
       expert = self.method.name
-      if not verdict and self.fallback:
+      if not o.verdict and self.fallback:
+        begin = time.perf_counter()
         solved, fallback_traj = self._ompl_plan(jax.device_get(jax.tree.map(lambda x: x[i], problems)))
         if solved:
-          traj, verdict, reason, expert = fallback_traj, True, None, "ompl"
-          states = traj_lib.states_every(traj, self.dt)
-      if verdict:
-        reason = self._collision(scene_lib.index_scene(batch, i), states)
-        verdict = reason is None
-      confirm_time = time.perf_counter() - begin
+          states, verdict, reason = self._confirm(scene_lib.index_scene(batch, i), fallback_traj, True)
+          if verdict:
+            o.traj, o.states, o.verdict, o.reason, expert = fallback_traj, states, verdict, reason, "ompl"
+        o.time_ms += 1e3 * (time.perf_counter() - begin)
       outputs.append(PlanOutput(
-          id=ids[i], method=self.method.name, success=verdict,
-          plan_time_ms=1e3 * (solve_time / n + confirm_time),
-          duration_s=float(traj.duration) if states is not None else None,
-          dt=self.dt, states=states if verdict else None,
-          info={"iterations": int(iterations[i]), "expert": expert,
-                "devices": devices}
-          | ({} if verdict else {"failure": reason})))
+          id=ids[i], method=self.method.name, success=o.verdict, plan_time_ms=o.time_ms,
+          duration_s=float(o.traj.duration) if o.states is not None else None,
+          dt=self.dt, states=o.states if o.verdict else None,
+          info={"iterations": o.iterations, "expert": expert, "devices": devices}
+          | ({"attempt": o.attempt} if self.method.attempts > 1 else {})
+          | ({} if o.verdict else {"failure": o.reason})))
     return outputs
+
+  def _confirm(self, scene: scene_lib.Scene, traj: traj_lib.Trajectory, solved: bool):
+    """(states every dt, verdict, failure reason) of an optimised trajectory: the optimiser's acceptance,
+    then the confirmation of every state."""
+    states = traj_lib.states_every(traj, self.dt) if np.isfinite(float(traj.duration)) else None
+    if not solved:
+      return states, False, "no candidate passed the optimiser's acceptance test"
+    reason = self._collision(scene, states)
+    return states, reason is None, reason
 
   def _plan_ompl(self, problem: trajopt.PlanningProblem, scene: scene_lib.Scene, problem_id: str) -> PlanOutput:
     """The `ompl` method on one problem: sampling-based path, our optimiser, the same confirmation."""

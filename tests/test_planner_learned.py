@@ -58,6 +58,30 @@ def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planne
   np.testing.assert_allclose(alone.duration_s, easy.duration_s, rtol=0.01)
 
 
+def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_run, monkeypatch):
+  """Round 0 made to fail: round 1 seeds from other primitives, solves the easy problem and refuses the
+  enclosed one, with the time and iterations of both rounds counted."""
+  method, solve, rounds = ptdm_planner.method, ptdm_planner.method.solve, []
+
+  def first_round_fails(problems, attempt=0):
+    result, candidates = solve(problems, attempt)
+    params = np.concatenate([np.ravel(x) for x in jax.tree.leaves(result.params)])
+    rounds.append((attempt, params, np.asarray(result.iterations)))
+    return (result._replace(success=result.success & (attempt > 0)), candidates)
+
+  monkeypatch.setattr(method, "attempts", 2)
+  monkeypatch.setattr(method, "solve", first_round_fails)
+  easy, enclosed = _plan(ptdm_planner, [EASY, ENCLOSED])
+  assert [r[0] for r in rounds] == [0, 1]
+  assert np.max(np.abs(rounds[0][1] - rounds[1][1])) > 1e-2  # other primitives, other plans
+  _check_plan(easy, EASY[0])
+  assert easy.info["attempt"] == 1 and easy.info["iterations"] == rounds[0][2][0] + rounds[1][2][0]
+  assert not enclosed.success and enclosed.info["attempt"] == 1
+  with pytest.raises(ValueError, match="attempts"):  # 2 rounds of 5 need 10 of the smoke model's 8 primitives
+    planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=5, attempts=2)
+
+
+
 @pytest.mark.parametrize("method", ["atdm", "ddpm"])
 def test_baselines_solve_an_easy_problem(method, smoke_run, smoke_ddpm_dir):
   checkpoint = smoke_ddpm_dir if method == "ddpm" else smoke_run[1]
