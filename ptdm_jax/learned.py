@@ -87,9 +87,9 @@ def sample_ddpm(model: LearnedModel, inputs: features.TaskInputs, start, goal, k
 def sample_atdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, key, num_samples: int,
                 num_steps: int = 2, scene: scene_lib.Scene | None = None, first: jax.Array | int = 0) -> jax.Array:
   """(num_samples, 64, 10) paths, anchor-based (DiffusionDrive-style): every primitive is noised and
-  denoised, each result is scored, those of score ranks first, first + 1, ... are kept. The score is the safe loss on the
-  scene plus the path's base length in the shot frame (lower is better); with no scene, the classifier's
-  probability of the anchor."""
+  denoised, each result is scored, and those of score ranks first, first + 1, ... are kept. The score is
+  the safe loss on the scene plus the path's base length in the shot frame (lower is better); with no
+  scene, the classifier's probability of the anchor."""
   condition, logits = encode(model, inputs)
   anchors = model.primitives_standardised
   k_noise, k_chain = jax.random.split(key)

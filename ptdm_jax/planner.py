@@ -342,11 +342,12 @@ class Planner:
     outcome = [_Outcome() for _ in range(n)]
     todo = list(range(n))
     for attempt in range(self.method.attempts):
-      # A retry solves the failed problems, repeated to the batch's shape: the same compiled program.
-      rows = np.array(todo + todo[-1:] * (problems.start.shape[0] - len(todo)))
-      batch_problems = problems if attempt == 0 else jax.tree.map(lambda x: x[rows], problems)
-      if attempt and devices > 1:
-        batch_problems = jax.device_put(batch_problems, self._split)
+      batch_problems = problems
+      if attempt:  # the failed problems, repeated to the batch's shape: the same compiled program
+        rows = np.array(todo + todo[-1:] * (problems.start.shape[0] - len(todo)))
+        batch_problems = jax.tree.map(lambda x: x[rows], problems)
+        if devices > 1:
+          batch_problems = jax.device_put(batch_problems, self._split)
       begin = time.perf_counter()
       result, candidates = self.method.solve(batch_problems, attempt)
       # On the host, so that the per-problem work below runs once, not on every device of a split batch.
@@ -397,12 +398,9 @@ class Planner:
     """The `ompl` method on one problem: sampling-based path, our optimiser, the same confirmation."""
     begin = time.perf_counter()
     solved, traj = self._ompl_plan(problem)
-    states, reason = None, "OMPL found no path, or its optimisation failed"
-    if solved:
-      states = traj_lib.states_every(traj, self.dt)
-      reason = self._collision(scene, states)
+    states, ok, reason = (self._confirm(scene, traj, True) if solved
+                          else (None, False, "OMPL found no path, or its optimisation failed"))
     elapsed = time.perf_counter() - begin
-    ok = solved and reason is None
     return PlanOutput(id=problem_id, method="ompl", success=ok, plan_time_ms=1e3 * elapsed,
                       duration_s=float(traj.duration) if solved else None, dt=self.dt,
                       states=states if ok else None, info={"expert": "ompl"} | ({} if ok else {"failure": reason}))

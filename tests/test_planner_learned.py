@@ -81,7 +81,6 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
     planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=5, attempts=2)
 
 
-
 @pytest.mark.parametrize("method", ["atdm", "ddpm"])
 def test_baselines_solve_an_easy_problem(method, smoke_run, smoke_ddpm_dir):
   checkpoint = smoke_ddpm_dir if method == "ddpm" else smoke_run[1]
