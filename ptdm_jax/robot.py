@@ -79,6 +79,25 @@ class RobotSpec:
     return self.chassis_size[2] + self.mount_offset[2]
 
   @property
+  def _upright_spheres(self) -> list[int]:
+    """Spheres on the segments before the first non-z joint: on the mount's vertical axis whatever the joints."""
+    upright_segments = next((i + 1 for i, axis in enumerate(self.joint_axes) if axis != "z"), len(self.joint_axes))
+    return [k for k, segment in enumerate(self.sphere_segment) if segment < upright_segments]
+
+  @property
+  def column_top(self) -> float:
+    """Top (m above the floor) of the arm's fixed column: the spheres no joint can move (0.49 m here). No posture
+    takes the robot under an obstacle lower than this where the column passes."""
+    starts = self.mount_height + np.concatenate([[0.0], np.cumsum(self.segment_lengths)])
+    return float(max(starts[self.sphere_segment[k]] + self.sphere_offset[k] + self.sphere_radius[k]
+                     for k in self._upright_spheres))
+
+  @property
+  def column_reach(self) -> float:
+    """Planar distance (m) from the base axis within which the fixed column lies at any yaw."""
+    return float(math.hypot(*self.mount_offset[:2]) + max(self.sphere_radius[k] for k in self._upright_spheres))
+
+  @property
   def self_collision_pairs(self) -> np.ndarray:
     """(P, 2) int array of sphere index pairs (i, j), j > i + 1, checked for self-collision."""
     n = len(self.sphere_radius)

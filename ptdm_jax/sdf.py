@@ -92,12 +92,23 @@ def _layer_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: j
   return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2])
 
 
+def passage_clearance(footprint: jax.Array, column: jax.Array, robot: robot_lib.RobotSpec = robot_lib.DDMOMA
+                      ) -> jax.Array:
+  """The planar field the base reads, from the planar distances to obstacles below the base's top (`footprint`)
+  and below the top of the arm's fixed column (`column`): where it is >= base_radius, both the base cylinder and
+  the column (within column_reach of the axis, any yaw) are clear. The column term keeps routes from passing
+  under an obstacle that only the base would clear (held-out cuboid problem 3, session 22)."""
+  return jnp.minimum(footprint, column + robot.base_radius - robot.column_reach)
+
+
 def build_base_grid(scene: scene_lib.Scene, shape: tuple[int, int] = DEFAULT_SHAPE[:2],
                     resolution: float = DEFAULT_RESOLUTION,
                     robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> SdfGrid:
-  """Samples the planar base clearance field (`scene.base_sdf` over the base's height) on a 2-D grid."""
+  """Samples the planar base field (`passage_clearance` of `scene.base_sdf`) on a 2-D grid."""
   points = cell_centres(scene.bounds_min[:2], shape, resolution).reshape(-1, 2)
-  values = jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, points, robot.base_height).reshape(shape)
+  planar = jax.vmap(scene_lib.base_sdf, (None, 0, None))
+  values = passage_clearance(planar(scene, points, robot.base_height), planar(scene, points, robot.column_top),
+                             robot).reshape(shape)
   return SdfGrid(values, scene.bounds_min[:2] + 0.5 * resolution, jnp.asarray(resolution, values.dtype))
 
 

@@ -102,3 +102,18 @@ def test_check_state_errors_name_the_field(bad, field_text):
   with pytest.raises(ValueError, match="start") as info:
     robot.check_state(bad, "start")
   assert field_text in str(info.value)
+
+
+def test_fixed_column_is_what_no_joint_moves():
+  # Random joints and yaws: the spheres whose place relative to the base never changes are exactly 0-2, the
+  # column's top is their highest point and they stay within column_reach of the base axis.
+  spec = robot.DDMOMA
+  u = jax.random.uniform(jax.random.key(3), (2000, 8), minval=-1.0, maxval=1.0)
+  states = jnp.concatenate([jnp.zeros((2000, 2)), np.pi * u[:, :1], u[:, 1:] * jnp.asarray(spec.joint_limits)], 1)
+  centres = np.asarray(jax.vmap(robot.sphere_centres)(states))
+  radii = np.asarray(robot.sphere_radii())
+  fixed = np.ptp(centres[:, :, 2], axis=0) < 1e-6
+  assert fixed.tolist() == [True] * 3 + [False] * 9
+  assert np.max(centres[:, fixed, 2] + radii[fixed]) == pytest.approx(spec.column_top, abs=1e-6)
+  reach = np.linalg.norm(centres[:, fixed, :2], axis=-1) + radii[fixed]
+  assert reach.max() <= spec.column_reach + 1e-6 and reach.max() > spec.column_reach - 0.01

@@ -5,6 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ptdm_jax import geometry, sdf
+from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 
 
@@ -82,6 +83,31 @@ def test_base_field_counts_only_obstacles_the_base_can_hit():
   grid = sdf.build_base_grid(scene)
   assert grid.values.shape == sdf.DEFAULT_SHAPE[:2]
   np.testing.assert_allclose(sdf.lookup(grid, jnp.array([2.05, 0.05])), field([2.05, 0.05]), atol=1e-5)
+
+
+def test_base_grid_blocks_passages_under_the_arm_column():
+  # A box floating between the base's top (0.155 m) and the arm column's (0.49 m) clears the base cylinder but not
+  # the spheres that no joint can move: the planar grid must not let the base under it. One above the column may
+  # be driven under.
+  spec = robot_lib.DDMOMA
+  low, high = (0.3, 0.6)
+  scene = scene_lib.make_scene(boxes=[((-1.0, 0.0, low + 0.2), (0.6, 0.6, 0.4), 0.0),
+                                      ((1.5, 0.0, high + 0.2), (0.6, 0.6, 0.4), 0.0),
+                                      ((0.0, -2.5, 0.5), (1.0, 0.5, 1.0), 0.0)])  # grounded
+  grid = sdf.build_base_grid(scene)
+  under_low, under_high = jnp.array([-1.0, 0.0]), jnp.array([1.5, 0.0])
+  assert float(scene_lib.base_sdf(scene, under_low, spec.base_height)) > 1.0  # the footprint alone would pass
+  assert float(sdf.lookup(grid, under_low)) < spec.base_radius
+  assert float(sdf.lookup(grid, under_high)) > spec.base_radius
+  # Independent check: with the base under the low box, the column spheres hit it at any yaw and joints.
+  joints = jax.random.uniform(jax.random.key(1), (64, 8), minval=-1.0, maxval=1.0)
+  states = jnp.concatenate([jnp.broadcast_to(under_low, (64, 2)), np.pi * joints[:, :1],
+                            joints[:, 1:] * jnp.asarray(spec.joint_limits)], 1)
+  centres = jax.vmap(robot_lib.sphere_centres)(states)[:, :3]
+  clearance = jax.vmap(jax.vmap(scene_lib.scene_sdf, (None, 0)), (None, 0))(scene, centres)
+  assert np.all(np.min(np.asarray(clearance) - np.asarray(robot_lib.sphere_radii())[:3], axis=1) < 0)
+  # Next to the grounded box, with the column clear, the field is the footprint distance as before (0.65 m).
+  np.testing.assert_allclose(sdf.lookup(grid, jnp.array([0.05, -1.6])), 0.65, atol=1e-5)
 
 
 def test_batched_grids_match_single():
