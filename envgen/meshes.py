@@ -147,17 +147,12 @@ def mesh_sdf_grid(mesh: trimesh.Trimesh, bounds_min, shape=sdf_lib.DEFAULT_SHAPE
 def mesh_base_grid(mesh: trimesh.Trimesh, bounds_min, shape=sdf_lib.DEFAULT_SHAPE[:2],
                    resolution: float = sdf_lib.DEFAULT_RESOLUTION,
                    robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> sdf_lib.SdfGrid:
-  """Planar base field of the mesh (`sdf.passage_clearance`): the footprint term is the least 3-D distance at four
-  heights in [0, base_height], the column term at those and eight more up to column_top (6 cm apart)."""
+  """Planar base field of the mesh: min of its 3-D distance at four heights in [0, base_height]."""
   bounds_min = jnp.asarray(bounds_min, jnp.float32)
   xy = sdf_lib.cell_centres(bounds_min[:2], shape, resolution).reshape(-1, 2)
-  footprint_heights, column_heights = 4, 8
-  heights = bounds_min[2] + jnp.concatenate([jnp.linspace(0.0, robot.base_height, footprint_heights),
-                                             jnp.linspace(robot.base_height, robot.column_top, column_heights + 1)[1:]])
-  points = jnp.concatenate([jnp.repeat(xy, heights.shape[0], axis=0), jnp.tile(heights, xy.shape[0])[:, None]], axis=1)
-  distances = signed_distances(mesh, points).reshape(-1, heights.shape[0])
-  footprint = jnp.min(distances[:, :footprint_heights], axis=1)
-  values = sdf_lib.passage_clearance(footprint, jnp.min(distances, axis=1), robot).reshape(shape)
+  heights = bounds_min[2] + jnp.linspace(0.0, robot.base_height, 4)
+  points = jnp.concatenate([jnp.repeat(xy, 4, axis=0), jnp.tile(heights, xy.shape[0])[:, None]], axis=1)
+  values = jnp.min(signed_distances(mesh, points).reshape(-1, 4), axis=1).reshape(shape)
   return sdf_lib.SdfGrid(values, bounds_min[:2] + 0.5 * resolution, jnp.asarray(resolution, values.dtype))
 
 

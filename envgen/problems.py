@@ -64,8 +64,9 @@ def candidate_states(u: jax.Array, scene: scene_lib.Scene,
 
 
 def base_free_mask(scene: scene_lib.Scene, robot: robot_lib.RobotSpec = robot_lib.DDMOMA):
-  """(planar SdfGrid, (nx, ny) bool cells where the base fits), over the default 100 x 100 grid."""
-  grid = sdf_lib.build_base_grid(scene, robot=robot)
+  """(planar SdfGrid, (nx, ny) bool cells where the base and the arm's fixed column fit: `sdf.passage_grid`), over
+  the default 100 x 100 grid."""
+  grid = sdf_lib.passage_grid(sdf_lib.build_base_grid(scene, robot=robot), scene, robot)
   return grid, grid.values >= robot.base_radius
 
 

@@ -70,7 +70,8 @@ class BasePaths(NamedTuple):
 
 def base_paths(base_grid: sdf_lib.SdfGrid, start_xy: jax.Array, goal_xy: jax.Array, config: ClassicalConfig,
                robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> BasePaths:
-  """Up to `num_base_paths` distinct collision-free base routes over the planar field."""
+  """Up to `num_base_paths` distinct collision-free base routes over a planar field (`plan` passes
+  `sdf.passage_grid`)."""
   free = base_grid.values >= robot.base_radius
   start_cell = geodesic.cell_of(base_grid, start_xy)
   goal_cell = geodesic.cell_of(base_grid, goal_xy)
@@ -147,7 +148,8 @@ class ClassicalPlan(NamedTuple):
 def plan(problem: trajopt.PlanningProblem, config: ClassicalConfig = ClassicalConfig()) -> ClassicalPlan:
   """Plans one problem: routes, arm seeds, one vmapped optimisation. Jit with `config` static; vmap over problems."""
   robot = config.trajopt.robot
-  routes = base_paths(problem.base_grid, problem.start[:2], problem.goal[:2], config, robot)
+  routes = base_paths(sdf_lib.passage_grid(problem.base_grid, problem.scene, robot), problem.start[:2],
+                      problem.goal[:2], config, robot)
   seeds, reverses, active = [], [], []
   for p in range(config.num_base_paths):
     yaw, reverse = headings(routes.paths[p], problem.start[2], problem.goal[2])

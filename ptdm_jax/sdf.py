@@ -92,24 +92,34 @@ def _layer_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: j
   return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2])
 
 
-def passage_clearance(footprint: jax.Array, column: jax.Array, robot: robot_lib.RobotSpec = robot_lib.DDMOMA
-                      ) -> jax.Array:
-  """The planar field the base reads, from the planar distances to obstacles below the base's top (`footprint`)
-  and below the top of the arm's fixed column (`column`): where it is >= base_radius, both the base cylinder and
-  the column (within column_reach of the axis, any yaw) are clear. The column term keeps routes from passing
-  under an obstacle that only the base would clear (held-out cuboid problem 3, session 22)."""
-  return jnp.minimum(footprint, column + robot.base_radius - robot.column_reach)
+def _planar_grid(scene: scene_lib.Scene, bounds_min: jax.Array, shape: tuple[int, int], resolution,
+                 slab_height: float) -> jax.Array:
+  """(nx, ny) `scene.base_sdf` over the slab z in [0, slab_height] at the cell centres."""
+  points = cell_centres(bounds_min, shape, resolution).reshape(-1, 2)
+  return jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, points, slab_height).reshape(shape)
 
 
 def build_base_grid(scene: scene_lib.Scene, shape: tuple[int, int] = DEFAULT_SHAPE[:2],
                     resolution: float = DEFAULT_RESOLUTION,
                     robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> SdfGrid:
-  """Samples the planar base field (`passage_clearance` of `scene.base_sdf`) on a 2-D grid."""
-  points = cell_centres(scene.bounds_min[:2], shape, resolution).reshape(-1, 2)
-  planar = jax.vmap(scene_lib.base_sdf, (None, 0, None))
-  values = passage_clearance(planar(scene, points, robot.base_height), planar(scene, points, robot.column_top),
-                             robot).reshape(shape)
+  """Samples the planar base clearance field (`scene.base_sdf` over the base's height) on a 2-D grid."""
+  values = _planar_grid(scene, scene.bounds_min[:2], shape, resolution, robot.base_height)
   return SdfGrid(values, scene.bounds_min[:2] + 0.5 * resolution, jnp.asarray(resolution, values.dtype))
+
+
+def passage_grid(base_grid: SdfGrid, scene: scene_lib.Scene, robot: robot_lib.RobotSpec = robot_lib.DDMOMA
+                 ) -> SdfGrid:
+  """The base grid, lowered where the arm's fixed column would not fit: where it is >= base_radius, both the base
+  cylinder and the column (obstacles below column_top, kept column_reach from the axis at any yaw) are clear.
+
+  For choosing passages (routes, whether a start and goal connect): an obstacle that only the base clears (a box
+  whose bottom is 0.486 m up in held-out cuboid problem 3 before session 22) leaves no way through for any arm
+  posture. Not for the optimiser's cost, whose 3-D field keeps the column clear at its actual yaw, less
+  conservatively. The column term sees the scene's primitives (not a mesh folded into `base_grid`).
+  """
+  column = _planar_grid(scene, base_grid.origin - 0.5 * base_grid.resolution, base_grid.values.shape,
+                        base_grid.resolution, robot.column_top)
+  return base_grid.replace(values=jnp.minimum(base_grid.values, column + robot.base_radius - robot.column_reach))
 
 
 def lookup(grid: SdfGrid, point: jax.Array) -> jax.Array:

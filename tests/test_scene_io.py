@@ -242,22 +242,6 @@ def test_mesh_scene_distances_match_the_exact_box(tmp_path):
   assert base.values[i, j] < 0 and base.values[80, 20] > 1.0
 
 
-def test_mesh_base_grid_sees_what_blocks_the_arm_column():
-  # A mesh box floating at 0.3-0.7 m (above the base, below the arm's fixed column): its base field (from 3-D
-  # distances at a few heights) blocks every cell that the same box as a primitive blocks, is never above that
-  # one's elsewhere by more than a voxel, and neither lets the base under the box.
-  box = ((-1.0, 1.0, 0.5), (0.8, 0.8, 0.4), 0.0)
-  mesh = trimesh.creation.box(extents=box[1], transform=trimesh.transformations.translation_matrix(box[0]))
-  primitive = sdf.build_base_grid(scene_lib.make_scene(boxes=scene_lib.room_walls() + [box]))
-  empty = scene_lib.make_scene(boxes=scene_lib.room_walls())
-  from_mesh = meshes.scene_base_grid(empty, mesh)
-  blocked = np.asarray(primitive.values) < 0.4
-  assert np.all(np.asarray(from_mesh.values)[blocked] < 0.4)
-  assert np.all(np.asarray(from_mesh.values)[~blocked] <= np.asarray(primitive.values)[~blocked] + 0.1)
-  under = jnp.array([-1.0, 1.0])
-  assert float(sdf.lookup(from_mesh, under)) < 0.4 and float(sdf.lookup(primitive, under)) < 0.4
-
-
 def test_mesh_pose_forms_agree_and_points_lie_on_surfaces(tmp_path):
   c, s = math.cos(BOX_YAW), math.sin(BOX_YAW)
   matrix = [[c, -s, 0, BOX_POSITION[0]], [s, c, 0, BOX_POSITION[1]], [0, 0, 1, BOX_POSITION[2]], [0, 0, 0, 1]]

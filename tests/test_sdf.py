@@ -85,18 +85,19 @@ def test_base_field_counts_only_obstacles_the_base_can_hit():
   np.testing.assert_allclose(sdf.lookup(grid, jnp.array([2.05, 0.05])), field([2.05, 0.05]), atol=1e-5)
 
 
-def test_base_grid_blocks_passages_under_the_arm_column():
+def test_passage_grid_blocks_the_way_under_the_arm_column():
   # A box floating between the base's top (0.155 m) and the arm column's (0.49 m) clears the base cylinder but not
-  # the spheres that no joint can move: the planar grid must not let the base under it. One above the column may
-  # be driven under.
+  # the spheres that no joint can move: the passage grid must not let the base under it, while the base grid (the
+  # base cylinder alone) does. One above the column may be driven under.
   spec = robot_lib.DDMOMA
   low, high = (0.3, 0.6)
   scene = scene_lib.make_scene(boxes=[((-1.0, 0.0, low + 0.2), (0.6, 0.6, 0.4), 0.0),
                                       ((1.5, 0.0, high + 0.2), (0.6, 0.6, 0.4), 0.0),
                                       ((0.0, -2.5, 0.5), (1.0, 0.5, 1.0), 0.0)])  # grounded
-  grid = sdf.build_base_grid(scene)
+  base = sdf.build_base_grid(scene)
+  grid = sdf.passage_grid(base, scene)
   under_low, under_high = jnp.array([-1.0, 0.0]), jnp.array([1.5, 0.0])
-  assert float(scene_lib.base_sdf(scene, under_low, spec.base_height)) > 1.0  # the footprint alone would pass
+  assert float(sdf.lookup(base, under_low)) > 1.0
   assert float(sdf.lookup(grid, under_low)) < spec.base_radius
   assert float(sdf.lookup(grid, under_high)) > spec.base_radius
   # Independent check: with the base under the low box, the column spheres hit it at any yaw and joints.
