@@ -358,6 +358,8 @@ class Planner:
         begin = time.perf_counter()
         traj = jax.tree.map(lambda x: x[j], trajectories)
         states, verdict, reason = self._confirm(scene_lib.index_scene(batch, i), traj, bool(success[j]))
+        if not iterations[j]:  # no active candidate: the classical planner found no route to optimise
+          reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
         confirm_ms, o = 1e3 * (time.perf_counter() - begin), outcome[i]
         outcome[i] = _Outcome(traj, states, verdict, reason, o.time_ms + solve_ms + confirm_ms,
                               o.iterations + int(iterations[j]), attempt)

@@ -39,20 +39,24 @@ def test_plan_command_writes_checked_plans_and_error_lines(tmp_path):
   scene = scene_lib.make_scene(boxes=scene_lib.room_walls() + [((0.0, 0.0, 0.6), (1.0, 2.0, 1.2), 0.0)],
                                capacity=(8, 1, 1))
   scene_io.write_scene(tmp_path / "room.json", scene)
+  # A bar from 0.35 m up across the room: under it fits the base, never the arm's fixed column (0.49 m).
+  scene_io.write_scene(tmp_path / "bar.json", scene_lib.make_scene(
+      boxes=scene_lib.room_walls() + [((0.0, 0.0, 0.85), (0.4, 9.9, 1.0), 0.0)], capacity=(8, 1, 1)))
   lines = [
       {"id": "around", "scene_file": "room.json", "start": [-2.5, 0.0, 0.0] + Q0, "goal": [2.5, 0.2, 0.0] + Q0},
       {"id": "bad-length", "scene_file": "room.json", "start": [0.0] * 9, "goal": [2.5, 0.2, 0.0] + Q0},
       {"id": "in-box", "scene_file": "room.json", "start": [0.0, 0.0, 0.0] + Q0, "goal": [2.5, 0.2, 0.0] + Q0},
       {"id": "straight", "scene_file": "room.json", "start": [-3.0, 3.0, 0.0] + Q0, "goal": [3.0, 3.0, 0.0] + Q0,
        "family": "test"},
+      {"id": "under-bar", "scene_file": "bar.json", "start": [-2.0, 0.0, 0.0] + Q0, "goal": [2.0, 0.0, 0.0] + Q0},
   ]
   problems = tmp_path / "problems.jsonl"
   problems.write_text("\n".join(json.dumps(l) for l in lines) + "\nnot json\n")
   out = tmp_path / "plans.jsonl"
   assert plan_command.main(["--problems", str(problems), "--method", "classical", "--out", str(out),
-                            "--batch-size", "2"]) == 0
+                            "--batch-size", "3"]) == 0
   plans = [json.loads(l) for l in out.read_text().splitlines()]
-  assert [p["id"] for p in plans] == ["around", "bad-length", "in-box", "straight", "line5"]
+  assert [p["id"] for p in plans] == ["around", "bad-length", "in-box", "straight", "under-bar", "line6"]
   by_id = {p["id"]: p for p in plans}
   for pid in ("around", "straight"):
     p = by_id[pid]
@@ -65,4 +69,5 @@ def test_plan_command_writes_checked_plans_and_error_lines(tmp_path):
     _independent_check(scene, states, p["dt"])
   assert not by_id["bad-length"]["success"] and "start" in by_id["bad-length"]["error"]
   assert not by_id["in-box"]["success"] and "collision" in by_id["in-box"]["error"]
-  assert not by_id["line5"]["success"] and "JSON" in by_id["line5"]["error"]
+  assert not by_id["line6"]["success"] and "JSON" in by_id["line6"]["error"]
+  assert not by_id["under-bar"]["success"] and "no base route" in by_id["under-bar"]["failure"]

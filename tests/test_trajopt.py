@@ -169,6 +169,15 @@ def test_enclosed_goal_is_a_failure():
   assert not bool(jnp.any(out.routes.valid))
 
 
+def test_bar_below_the_arm_column_is_a_failure():
+  # A bar across the room from z = 0.35 up: the base (0.155 m tall) fits under it, the arm's fixed column (up to
+  # 0.49 m whatever the joints) does not, so no route is offered (the plan command's test reads the reason).
+  bar = [((0.0, 0.0, 0.85), (0.4, 9.9, 1.0), 0.0)]
+  _, problem = _problem(bar, [-2.0, 0.0, 0.0] + Q0, [2.0, 0.0, 0.0] + Q0)
+  out, _ = _solve(problem)
+  assert not bool(out.result.success) and not bool(jnp.any(out.routes.valid))
+
+
 def test_batch_equals_one_at_a_time():
   _, p1 = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
   _, p2 = _problem([((0.0, 0.0, 0.6), (1.0, 2.0, 1.2), 0.0)], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.2, 0.0] + Q0)
