@@ -136,12 +136,13 @@ CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__
 # Network samples start near an optimum: accepting a feasible candidate once its cost falls < 5 % per check
 # stops after ~80 iterations instead of 300, for plans ~7 % longer than running on (results/termination_cpu.md).
 # After the first check only the best 2 of the 10 candidates run on: 0.41x the CPU solve time, plans as short
-# (results/survivors_cpu_s15). The accepted plan alone then runs on for up to 100 iterations: on 50 CPU problems
-# P.R. 1.24 -> 1.11 for T.P. 185 -> 234 ms, S.R. unchanged (running every candidate on instead lost 3 problems whose
-# accepted plans stopped passing; results/polish_cpu_s17). While no survivor passes, the next 2 by cost run on, until
-# every candidate has: on 150 CPU problems S.R. 0.89 -> 0.92, the same plans and median T.P. where the first 2 pass,
-# a refusal ~2 s instead of ~0.5 s (results/survivor_groups_cpu_s18).
-LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, survivor_groups=0, polish_iterations=100)
+# (results/survivors_cpu_s15). The accepted plan alone then runs on for up to 200 iterations, S.R. unchanged: on 50
+# CPU problems P.R. 1.24 -> 1.11 for T.P. 185 -> 234 ms with 100 (running every candidate on instead lost 3 problems
+# whose accepted plans stopped passing; results/polish_cpu_s17), then 1.13 -> 1.07 for 214 -> 254 ms with 200
+# (results/polish_cpu_s23). While no survivor passes, the next 2 by cost run on, until every candidate has: on 150
+# CPU problems S.R. 0.89 -> 0.92, the same plans and median T.P. where the first 2 pass, a refusal ~2 s instead of
+# ~0.5 s (results/survivor_groups_cpu_s18).
+LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, survivor_groups=0, polish_iterations=200)
 
 
 def shipped_checkpoint(method: str, family: str) -> str:
@@ -299,7 +300,7 @@ class Planner:
     return result, trajopt.best_trajectory(result, candidate, problem)
 
   def _ompl_plan(self, problem: trajopt.PlanningProblem):
-    """(success, trajectory) of the OMPL-seeded optimisation of one problem, or (False, None)."""
+    """(success, trajectory) of the OMPL-seeded optimisation of one problem, or (False, None) without a path."""
     time_limit = self.method.time_limit if isinstance(self.method, OmplMethod) else self.fallback_time
     path = ompl_fallback.plan_path(problem.scene, np.asarray(problem.start), np.asarray(problem.goal), time_limit)
     if path is None:
@@ -373,10 +374,14 @@ class Planner:
       if not o.verdict and self.fallback:
         begin = time.perf_counter()
         solved, fallback_traj = self._ompl_plan(jax.device_get(jax.tree.map(lambda x: x[i], problems)))
-        if solved:
-          states, verdict, reason = self._confirm(scene_lib.index_scene(batch, i), fallback_traj, True)
+        if fallback_traj is None:
+          why = f"no path within {self.fallback_time:g} s"
+        else:
+          states, verdict, why = self._confirm(scene_lib.index_scene(batch, i), fallback_traj, solved)
           if verdict:
-            o.traj, o.states, o.verdict, o.reason, expert = fallback_traj, states, verdict, reason, "ompl"
+            o.traj, o.states, o.verdict, o.reason, expert = fallback_traj, states, verdict, why, "ompl"
+        if not o.verdict:  # both reasons: the learned or classical round's, then the fallback's own
+          o.reason = f"{o.reason}; the OMPL fallback: {why}"
         o.time_ms += 1e3 * (time.perf_counter() - begin)
       outputs.append(PlanOutput(
           id=ids[i], method=self.method.name, success=o.verdict, plan_time_ms=o.time_ms,

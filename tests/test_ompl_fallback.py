@@ -30,9 +30,19 @@ def test_path_is_collision_free_and_optimised():
   assert solved and 6.0 < float(traj.duration) < 30.0
 
 
+RING = [((2.5, 1.0, 0.8), (2.0, 0.1, 1.6), 0.0), ((2.5, -1.0, 0.8), (2.0, 0.1, 1.6), 0.0),
+        ((1.5, 0.0, 0.8), (0.1, 2.0, 1.6), 0.0), ((3.5, 0.0, 0.8), (0.1, 2.0, 1.6), 0.0)]
+
+
 def test_enclosed_goal_has_no_path():
-  ring = [((2.5, 1.0, 0.8), (2.0, 0.1, 1.6), 0.0), ((2.5, -1.0, 0.8), (2.0, 0.1, 1.6), 0.0),
-          ((1.5, 0.0, 0.8), (0.1, 2.0, 1.6), 0.0), ((3.5, 0.0, 0.8), (0.1, 2.0, 1.6), 0.0)]
-  path = ompl_fallback.plan_path(_scene(ring), np.array([-2.5, 0.0, 0.0] + Q0), np.array([2.5, 0.0, 0.0] + Q0),
+  path = ompl_fallback.plan_path(_scene(RING), np.array([-2.5, 0.0, 0.0] + Q0), np.array([2.5, 0.0, 0.0] + Q0),
                                  time_limit=1.0)
   assert path is None
+
+
+def test_failed_fallback_gives_both_reasons():
+  p = planner.Planner("classical", fallback=True, fallback_time=1.0)
+  (out,) = p.plan([_scene(RING)], [[-2.5, 0.0, 0.0] + Q0], [[2.5, 0.0, 0.0] + Q0])
+  assert not out.success and out.info["expert"] == "classical"
+  failure = out.info["failure"]
+  assert failure.startswith("no base route") and failure.endswith("; the OMPL fallback: no path within 1 s")
