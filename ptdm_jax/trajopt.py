@@ -530,7 +530,9 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
     # remains the answer if no survivor passes.
     ranked = jnp.argsort(screened.cost)
-    groups = num_candidates // config.survivors
+    # Every candidate in some group: a last group short of `survivors` is filled from the one before it (the slice
+    # below stops at the end), whose failed candidates run on from where they stopped.
+    groups = -(-num_candidates // config.survivors)
     groups = min(config.survivor_groups, groups) if config.survivor_groups else groups
     rank = jnp.argsort(ranked)
     tried = lambda group: rank < group * config.survivors  # the candidates the first `group` groups ran on

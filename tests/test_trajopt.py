@@ -119,6 +119,19 @@ def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
   assert float(handed_over.assessment.duration[handed_over.best]) <= 1.10 * STRAIGHT_OPTIMUM
 
 
+def test_every_candidate_gets_a_survivor_group():
+  # 3 candidates in groups of 2: only the costliest seed (the widest detour) can pass, so the search must reach a
+  # last group that is short of 2 candidates.
+  scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  config = dataclasses.replace(CONFIG.trajopt, survivors=2, survivor_groups=0)
+  seeds = [_seed(lambda x, bulge=bulge: bulge * (1.0 - (x / 2.5) ** 2), problem, config) for bulge in (0.0, 1.0, 2.5)]
+  params, candidates = jax.tree.map(lambda *a: jnp.stack(a), *seeds)
+  candidates = dataclasses.replace(candidates, active=jnp.array([False, False, True]))
+  result = jax.jit(trajopt.optimize, static_argnums=3)(problem, params, candidates, config)
+  assert bool(result.success) and int(result.best) == 2
+  _check_independently(scene, trajopt.best_trajectory(result, candidates, problem))
+
+
 def test_polishing_shortens_the_accepted_plan():
   # Straight drive from a wavy seed, accepted early (cost falling < 5 % per check, as the learned planner does): the
   # polish runs the accepted plan on towards the trapezoidal optimum, never making it slower or infeasible.
