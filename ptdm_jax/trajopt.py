@@ -45,7 +45,7 @@ class TrajOptConfig:
   # (0: until every candidate has run): a failure costs more time, a success as much as before.
   survivor_groups: int = 1
   # Polishing: once a candidate is accepted, it alone runs on for up to this many iterations, until its cost improves
-  # by less than `polish_fraction` per check, and its polished point replaces it if that passes and is no slower.
+  # by less than `polish_fraction` per check; the shortest of its checked points that passes replaces it.
   # An early `converged_fraction` finds a plan fast; polishing shortens it at one candidate's cost per evaluation.
   polish_iterations: int = 0
   polish_fraction: float = 1e-3
@@ -505,13 +505,39 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     """(x, assessment, iterations) of every candidate after candidate `best` alone has run on (see
     `TrajOptConfig.polish_iterations`) from where `progress` left it."""
     one = lambda tree: jax.tree.map(lambda a: a[best][None], tree)
+    candidate, accepted = one(candidates), progress.search.x[best]
+
+    # The point of every check is kept, since a polished point can fail the test a check after passing it (held-out
+    # cuboid problem 0 passed at 100 iterations and failed at 200). The slots of checks not reached hold the
+    # accepted point.
+    def check(carry):
+      state, points = carry
+      state = run(state, candidate, state.iteration + config.check_every, config.check_every, config.polish_fraction)
+      return state, points.at[state.iteration // config.check_every - 1].set(state.search.x[0])
+
+    def another(carry):
+      state = carry[0]
+      return ((state.iteration < config.polish_iterations) & ~(state.converged[0] & state.assessment.feasible[0])
+              & candidate.active[0])  # as `run` stops: else no check would advance
+
     alone = start(restart(one(progress.search)), one(progress.multiplier), one(progress.penalty))
-    polished = run(alone, one(candidates), config.polish_iterations, config.check_every, config.polish_fraction)
-    done = jax.tree.map(lambda a: a[0], complete(polished, one(candidates)))
-    better = done.feasible & (done.duration <= assessment.duration[best])
-    x = progress.search.x.at[best].set(jnp.where(better, polished.search.x[0], progress.search.x[best]))
+    points = jnp.broadcast_to(accepted, (-(-config.polish_iterations // config.check_every), accepted.size))
+    state, points = jax.lax.while_loop(another, check, (alone, points))
+    final = jax.tree.map(lambda a: a[0], complete(state, candidate))
+    no_slower = lambda checked: checked.feasible & (checked.duration <= assessment.duration[best])
+
+    def earlier():
+      """The shortest checked point that passes, measured only when the last one does not."""
+      many = jax.tree.map(lambda a: jnp.broadcast_to(a, (points.shape[0], *a.shape[1:])), candidate)
+      checked = assess_all(unravel_all(points), many, problem, config)
+      i = jnp.argmin(jnp.where(checked.feasible, checked.duration, jnp.inf))
+      return points[i], jax.tree.map(lambda a: a[i], checked)
+
+    x, done = jax.lax.cond(no_slower(final), lambda: (state.search.x[0], final), earlier)
+    better = no_slower(done)
+    x = progress.search.x.at[best].set(jnp.where(better, x, accepted))
     assessment = jax.tree.map(lambda a, b: a.at[best].set(jnp.where(better, b, a[best])), assessment, done)
-    return x, assessment, polished.iteration
+    return x, assessment, state.iteration
 
   def complete(progress, candidates):
     """Every candidate's assessment at the loop's end: the loop's last one measured the converged candidates at
