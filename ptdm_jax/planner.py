@@ -138,10 +138,10 @@ CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__
 # After the first check only the best 2 of the 10 candidates run on: 0.41x the CPU solve time, plans as short
 # (results/survivors_cpu_s15). The accepted plan alone then runs on for up to 200 iterations, S.R. unchanged: on 50
 # CPU problems P.R. 1.24 -> 1.11 for T.P. 185 -> 234 ms with 100 (running every candidate on instead lost 3 problems
-# whose accepted plans stopped passing; results/polish_cpu_s17), then 1.13 -> 1.07 for 214 -> 254 ms with 200
-# (results/polish_cpu_s23). While no survivor passes, the next 2 by cost run on, until every candidate has: on 150
-# CPU problems S.R. 0.89 -> 0.92, the same plans and median T.P. where the first 2 pass, a refusal ~2 s instead of
-# ~0.5 s (results/survivor_groups_cpu_s18).
+# whose accepted plans stopped passing; results/polish_cpu_s17), then 1.13 -> 1.07 for 214 -> 254 ms with 200, and
+# 1.06 when the polish keeps its checked points (results/polish_cpu_s23). While no survivor passes, the next 2 by
+# cost run on, until every candidate has: on 150 CPU problems S.R. 0.89 -> 0.92, the same plans and median T.P.
+# where the first 2 pass, a refusal ~2 s instead of ~0.5 s (results/survivor_groups_cpu_s18).
 LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, survivor_groups=0, polish_iterations=200)
 
 
