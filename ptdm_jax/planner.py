@@ -355,11 +355,12 @@ class Planner:
       trajectories = jax.device_get(self._best(result, candidates, batch_problems))
       solve_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
       success, iterations = np.asarray(result.success), np.asarray(result.iterations)
+      routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
       for j, i in enumerate(todo):
         begin = time.perf_counter()
         traj = jax.tree.map(lambda x: x[j], trajectories)
         states, verdict, reason = self._confirm(scene_lib.index_scene(batch, i), traj, bool(success[j]))
-        if not iterations[j]:  # no active candidate: the classical planner found no route to optimise
+        if not routed[j]:
           reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
         confirm_ms, o = 1e3 * (time.perf_counter() - begin), outcome[i]
         outcome[i] = _Outcome(traj, states, verdict, reason, o.time_ms + solve_ms + confirm_ms,

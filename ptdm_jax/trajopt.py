@@ -45,7 +45,7 @@ class TrajOptConfig:
   # (0: until every candidate has run): a failure costs more time, a success as much as before.
   survivor_groups: int = 1
   # Polishing: once a candidate is accepted, it alone runs on for up to this many iterations, until its cost improves
-  # by less than `polish_fraction` per check; the shortest of its checked points that passes replaces it.
+  # by less than `polish_fraction` per check; its latest checked point that passes, if no slower, replaces it.
   # An early `converged_fraction` finds a plan fast; polishing shortens it at one candidate's cost per evaluation.
   polish_iterations: int = 0
   polish_fraction: float = 1e-3
@@ -508,8 +508,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     candidate, accepted = one(candidates), progress.search.x[best]
 
     # The point of every check is kept, since a polished point can fail the test a check after passing it (held-out
-    # cuboid problem 0 passed at 100 iterations and failed at 200). The slots of checks not reached hold the
-    # accepted point.
+    # cuboid problem 0 passed at 100 iterations and failed at 200).
     def check(carry):
       state, points = carry
       state = run(state, candidate, state.iteration + config.check_every, config.check_every, config.polish_fraction)
@@ -521,19 +520,22 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
               & candidate.active[0])  # as `run` stops: else no check would advance
 
     alone = start(restart(one(progress.search)), one(progress.multiplier), one(progress.penalty))
-    points = jnp.broadcast_to(accepted, (-(-config.polish_iterations // config.check_every), accepted.size))
+    points = jnp.zeros((-(-config.polish_iterations // config.check_every), accepted.size), accepted.dtype)
     state, points = jax.lax.while_loop(another, check, (alone, points))
     final = jax.tree.map(lambda a: a[0], complete(state, candidate))
     no_slower = lambda checked: checked.feasible & (checked.duration <= assessment.duration[best])
 
-    def earlier():
-      """The shortest checked point that passes, measured only when the last one does not."""
-      many = jax.tree.map(lambda a: jnp.broadcast_to(a, (points.shape[0], *a.shape[1:])), candidate)
-      checked = assess_all(unravel_all(points), many, problem, config)
-      i = jnp.argmin(jnp.where(checked.feasible, checked.duration, jnp.inf))
-      return points[i], jax.tree.map(lambda a: a[i], checked)
+    # When the last point fails, the checked points are measured backwards from the one before it, up to the first
+    # that passes: usually one or two, which bounds the work of a vmap over problems too (its loop runs until every
+    # problem's search has stopped). If none passes, the accepted point stays.
+    def back(carry):
+      i, _, _ = carry
+      checked = assess_all(unravel_all(points[i][None]), candidate, problem, config)
+      return i - 1, points[i], jax.tree.map(lambda a: a[0], checked)
 
-    x, done = jax.lax.cond(no_slower(final), lambda: (state.search.x[0], final), earlier)
+    searching = lambda carry: (carry[0] >= 0) & ~no_slower(carry[2])
+    last = state.iteration // config.check_every - 1
+    _, x, done = jax.lax.while_loop(searching, back, (last - 1, state.search.x[0], final))
     better = no_slower(done)
     x = progress.search.x.at[best].set(jnp.where(better, x, accepted))
     assessment = jax.tree.map(lambda a, b: a.at[best].set(jnp.where(better, b, a[best])), assessment, done)
