@@ -2,6 +2,7 @@
 
   python -m experiments.benchmark                       # shipped checkpoints, built-in held-out problems
   python -m experiments.benchmark --families cuboids --methods ptdm,classical --num 50 --samples 5
+  python -m experiments.benchmark --methods ptdm+classical ...   # PTDM, re-planning its failures classically
 
 Held-out problems come from `envgen.heldout` (fixed seed, disjoint from the engine's training seeds).
 Success is strict: the planner's verdict, then the MJX referee on every 0.01 s state (whole body against
@@ -15,6 +16,7 @@ Without a GPU the defaults finish in about 15 minutes.
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import sys
 import time
@@ -31,14 +33,17 @@ from ptdm_jax import scene as scene_lib
 
 # Every planner method, learned ones first (the order of the tables).
 ALL_METHODS = (*planner_lib.LEARNED_METHODS, *(m for m in planner_lib.METHODS if m not in planner_lib.LEARNED_METHODS))
+# A learned method whose failures the classical planner re-plans, named "<method>+classical" (not in the defaults).
+WITH_FALLBACK = tuple(f"{m}+classical" for m in planner_lib.LEARNED_METHODS)
 
 
-def make_planner(method: str, family: str, args) -> planner_lib.Planner:
-  kwargs = {}
+def make_planner(spec: str, family: str, args) -> planner_lib.Planner:
+  method, _, fallback = spec.partition("+")
+  kwargs = {"fallback": fallback} if fallback else {}
   if method in planner_lib.LEARNED_METHODS:
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
-    kwargs = dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts)
+    kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts)
   return planner_lib.Planner(method, **kwargs)
 
 
@@ -68,7 +73,9 @@ def row_of(problems, outputs) -> dict:
   return {"problems": len(outputs), "success_rate": float(np.mean(strict)),
           "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),
           "duration_s_mean": float(np.nanmean(durations)) if np.any(strict) else None,
-          "durations": durations.tolist()}
+          "durations": durations.tolist(),
+          # Who made each strict success: the method itself, or its fallback.
+          "solved_by": dict(collections.Counter(o.info.get("expert", o.method) for o, s in zip(outputs, strict) if s))}
 
 
 def print_table(result: dict) -> None:
@@ -155,9 +162,9 @@ def main(argv=None) -> int:
   on_gpu = jax.devices()[0].platform != "cpu"
   num = args.num or (1000 if on_gpu else 4)
   methods = [m for m in args.methods.split(",") if m]
-  unknown = [m for m in methods if m not in ALL_METHODS]
+  unknown = [m for m in methods if m not in ALL_METHODS + WITH_FALLBACK]
   if unknown:
-    parser.error(f"--methods: unknown {unknown}; valid: {list(ALL_METHODS)}")
+    parser.error(f"--methods: unknown {unknown}; valid: {list(ALL_METHODS + WITH_FALLBACK)}")
   counts = [int(c) for c in args.sample_counts.split(",") if c]
   sweep_problems = min(num, 20 if on_gpu else 0) if args.sweep_problems is None else args.sweep_problems
   print(f"device: {benchmarking.device_name()}  problems/family: {num}  seed: {args.seed}", file=sys.stderr)
@@ -181,7 +188,7 @@ def main(argv=None) -> int:
       row = row_of(problems, plan_all(planner, problems, f"{family} {method}"))
       if args.batch > 1:
         row["plans_per_s_batched"] = benchmarking.batched_rate(planner, problems, args.batch)
-      if isinstance(planner.method, planner_lib.LearnedMethod):
+      if isinstance(planner.method, planner_lib.LearnedMethod) and not planner.fallback:  # once per network
         row["diversity"] = {str(k): v for k, v in diversity(planner.method, problems, counts).items()}
         by_samples = {}
         for n in counts if sweep_problems else ():

@@ -37,7 +37,7 @@ def draw(ax, problem, plan):
   ax.plot(*problem.start[:2], "go", ms=8)
   ax.plot(*problem.goal[:2], "r*", ms=12)
   verdict = f"{plan.duration_s:.1f} s, {plan.plan_time_ms:.0f} ms" if plan.success else "failed"
-  ax.set_title(f"{problem.extra['family']} ({plan.method}): {verdict}")
+  ax.set_title(f"{problem.extra['family']} ({made_by(plan)}): {verdict}")
   ax.set_aspect("equal")
 
 
@@ -45,6 +45,12 @@ def timed_plan(planner, problem):
   """The plan of one problem; the first call compiles for this scene capacity, the second is timed."""
   planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])
   return planner.plan([problem.scene], [problem.start], [problem.goal], ids=[problem.id])[0]
+
+
+def made_by(plan) -> str:
+  """The method, and the fallback that made the plan where the method failed."""
+  expert = plan.info.get("expert", plan.method)
+  return plan.method if expert == plan.method else f"{plan.method}, re-planned by {expert}"
 
 
 def status(plan) -> str:
@@ -64,16 +70,17 @@ def main(argv=None) -> int:
   os.makedirs(args.out, exist_ok=True)
   print(f"device: {benchmarking.device_name()}", file=sys.stderr)
   names = args.families.split(",")
-  planners, fallbacks = {}, {}
+  planners = {}
   for name in names:
     shipped = os.path.isdir(planner_lib.shipped_checkpoint("ptdm", name))
     method = "ptdm" if args.method == "ptdm" or (args.method == "auto" and shipped) else "classical"
     if args.method == "auto" and not shipped:
       print(f"{name}: no shipped PTDM checkpoint in assets/checkpoints/{name}; using the classical planner",
             file=sys.stderr)
-    planners[name] = planner_lib.Planner(method, family=name) if method == "ptdm" else planner_lib.Planner(method)
-    if method == "ptdm" and args.method == "auto":  # a failed PTDM plan is re-planned classically, and said so
-      fallbacks[name] = planner_lib.Planner("classical")
+    # In auto mode a failed PTDM plan is re-planned classically, and the output says so.
+    fallback = "classical" if method == "ptdm" and args.method == "auto" else None
+    planners[name] = (planner_lib.Planner(method, family=name, fallback=fallback) if method == "ptdm"
+                      else planner_lib.Planner(method))
   problems = [(name, p) for name in names for p in heldout.heldout_problems(name, args.num)]
   scene_io.write_problems(os.path.join(args.out, "problems.jsonl"), [p for _, p in problems])
   rows, cols = (1, len(names)) if args.num == 1 else (len(names), args.num)  # a row per family, or one row
@@ -81,12 +88,9 @@ def main(argv=None) -> int:
   with open(os.path.join(args.out, "plans.jsonl"), "w") as f:
     for ax, (name, problem) in zip(axes.ravel(), problems):
       plan = timed_plan(planners[name], problem)
-      if not plan.success and name in fallbacks:
-        print(f"{problem.id} ({plan.method}): {status(plan)}; re-planning with the classical planner", file=sys.stderr)
-        plan = timed_plan(fallbacks[name], problem)
       f.write(json.dumps(plan.to_json()) + "\n")
       draw(ax, problem, plan)
-      print(f"{problem.id} ({plan.method}): {status(plan)}", file=sys.stderr)
+      print(f"{problem.id} ({made_by(plan)}): {status(plan)}", file=sys.stderr)
   fig.tight_layout()
   fig.savefig(os.path.join(args.out, "plans.png"), dpi=80)
   print(f"wrote {args.out}/problems.jsonl, plans.jsonl, plans.png", file=sys.stderr)

@@ -52,7 +52,8 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--method", default="classical", help=f"one of {sorted(planner_lib.METHODS)}")
   parser.add_argument("--out", required=True, help="plans file to write (JSON Lines)")
   parser.add_argument("--batch-size", type=int, default=8, help="problems planned together in one call")
-  parser.add_argument("--fallback", action="store_true", help="re-plan failures with OMPL RRT-Connect seeds")
+  parser.add_argument("--fallback", default=None, choices=("classical", "ompl"),
+                      help="re-plan failures: with the classical planner (in one batch), or with OMPL RRT-Connect seeds")
   parser.add_argument("--family", default="cuboids", help="learned methods: whose shipped checkpoint to use")
   parser.add_argument("--checkpoint", default=None, help="learned methods: a model folder")
   parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")

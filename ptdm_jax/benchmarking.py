@@ -50,12 +50,13 @@ def _plan_batch(planner, problems):
 
 def warm_up(planner, batches) -> int:
   """Plans one batch of each capacity bucket among `batches` (lists of problems), so that timed planning
-  after it never includes compilation; returns the number of buckets."""
+  after it never includes compilation (a classical fallback's included); returns the number of buckets."""
   first = {}
   for b in batches:
     first.setdefault(scene_lib.common_capacity([p.scene for p in b]), b)  # what Planner.plan compiles for
   for b in first.values():
-    _plan_batch(planner, b)
+    for p in (planner, planner.backup) if planner.backup else (planner,):
+      _plan_batch(p, b)
   return len(first)
 
 

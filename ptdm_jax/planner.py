@@ -257,6 +257,10 @@ class _Outcome:
   time_ms: float = 0.0
   iterations: int = 0
   attempt: int = 0
+  expert: str = ""  # the method that made `traj`: the planner's own or a fallback
+
+
+FALLBACKS = (None, "classical", "ompl")
 
 
 class Planner:
@@ -266,16 +270,25 @@ class Planner:
   placed along a 1-D mesh and the compiler partitions the method's vmapped solve; a batch that does not
   divide evenly is padded with copies of its last problem, dropped from the outputs. Smaller batches (a
   single query, as T.P. is timed) run on one device.
+
+  `fallback` re-plans the problems the method failed: "classical" with the classical planner, in one batch (a
+  learned planner's safety net: the two fail on different problems), "ompl" with OMPL-seeded optimisation. A
+  plan's `info["expert"]` names the method that made it (and `attempt`, that method's round); its time includes the
+  failed rounds before. The classical fallback is a planner of its own, `backup`, compiled when first needed.
   """
 
   def __init__(self, method: str | Method = "classical", dt: float = DT, confirm: str = "exact",
-               fallback: bool = False, fallback_time: float = 2.0, devices: int | None = None, **method_kwargs):
+               fallback: str | None = None, fallback_time: float = 2.0, devices: int | None = None, **method_kwargs):
     if confirm not in ("exact", "mjx"):
       raise ValueError(f"confirm: expected 'exact' or 'mjx', got {confirm!r}")
+    if fallback not in FALLBACKS:
+      raise ValueError(f"fallback: expected one of {FALLBACKS}, got {fallback!r}")
     available = jax.local_device_count()
     if devices is not None and not 1 <= devices <= available:
       raise ValueError(f"devices: {devices} is not in 1..{available} (this host's devices)")
     self.method = make_method(method, **method_kwargs) if isinstance(method, str) else method
+    if fallback == self.method.name:
+      raise ValueError(f"fallback: {fallback!r} is the method itself; a failure would be planned again the same way")
     mesh = jax.sharding.Mesh(np.asarray(jax.local_devices()[:devices or available]), ("data",))
     self._split = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("data"))
     if mesh.size > 1:
@@ -285,8 +298,10 @@ class Planner:
     self._prepare = jax.jit(jax.vmap(prepare))
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
     self._clearances = jax.jit(clearance.path_clearances)
-    # The OMPL fallback re-plans failures on the host, then optimises its path as a single candidate.
-    self.fallback = fallback and ompl_fallback.AVAILABLE
+    # A classical fallback re-plans a batch's failures in one batch. The OMPL one re-plans them on the host, one at
+    # a time, then optimises its path as a single candidate; without the ompl package it is left out.
+    self.fallback = fallback if fallback != "ompl" or ompl_fallback.AVAILABLE else None
+    self.backup = Planner("classical", dt, confirm, devices=devices) if fallback == "classical" else None
     self.fallback_time = fallback_time
     self._optimize_one = jax.jit(self._optimize_seed, static_argnums=2)
 
@@ -305,7 +320,8 @@ class Planner:
     path = ompl_fallback.plan_path(problem.scene, np.asarray(problem.start), np.asarray(problem.goal), time_limit)
     if path is None:
       return False, None
-    config = getattr(self.method, "config", classical.ClassicalConfig()).trajopt
+    # The classical planner's optimiser settings: a learned method's stop early, trusting seeds near an optimum.
+    config = (self.method.config if isinstance(self.method, ClassicalMethod) else classical.ClassicalConfig()).trajopt
     result, traj = self._optimize_one(problem, jnp.asarray(path, jnp.float32), config)
     return bool(result.success), traj
 
@@ -340,17 +356,37 @@ class Planner:
     if isinstance(self.method, OmplMethod):
       return [self._plan_ompl(jax.tree.map(lambda x: x[i], problems), scene_lib.index_scene(batch, i), ids[i])
               for i in range(n)]
-    outcome = [_Outcome() for _ in range(n)]
-    todo = list(range(n))
-    for attempt in range(self.method.attempts):
+    outcome = [_Outcome(expert=self.method.name) for _ in range(n)]
+    todo = self._rounds(problems, batch, list(range(n)), outcome, devices)
+    if todo and self.backup is not None:
+      failed = {i: outcome[i].reason for i in todo}
+      for i in self.backup._rounds(problems, batch, todo, outcome, devices):
+        outcome[i].reason = f"{failed[i]}; the classical fallback: {outcome[i].reason}"
+    for i in todo if self.fallback == "ompl" else ():
+      self._ompl_round(jax.device_get(jax.tree.map(lambda x: x[i], problems)), scene_lib.index_scene(batch, i),
+                       outcome[i])
+    return [PlanOutput(
+        id=ids[i], method=self.method.name, success=o.verdict, plan_time_ms=o.time_ms,
+        duration_s=float(o.traj.duration) if o.states is not None else None,
+        dt=self.dt, states=o.states if o.verdict else None,
+        info={"iterations": o.iterations, "expert": o.expert, "devices": devices}
+        | ({"attempt": o.attempt} if self.method.attempts > 1 else {})
+        | ({} if o.verdict else {"failure": o.reason})) for i, o in enumerate(outcome)]
+
+  def _rounds(self, problems: trajopt.PlanningProblem, batch: scene_lib.Scene, todo: list[int],
+              outcome: list[_Outcome], devices: int) -> list[int]:
+    """Solves problems `todo` with the method, round after round (its attempts), each round the ones still failing;
+    updates their outcomes (times and iterations add up) and returns the ones that failed every round."""
+    size, method = problems.start.shape[0], self.method
+    for attempt in range(method.attempts):
       batch_problems = problems
-      if attempt:  # the failed problems, repeated to the batch's shape: the same compiled program
-        rows = np.array(todo + todo[-1:] * (problems.start.shape[0] - len(todo)))
+      if todo != list(range(len(todo))) or attempt:  # repeated to the batch's shape: the same compiled program
+        rows = np.array(todo + todo[-1:] * (size - len(todo)))
         batch_problems = jax.tree.map(lambda x: x[rows], problems)
         if devices > 1:
           batch_problems = jax.device_put(batch_problems, self._split)
       begin = time.perf_counter()
-      result, candidates = self.method.solve(batch_problems, attempt)
+      result, candidates = method.solve(batch_problems, attempt)
       # On the host, so that the per-problem work below runs once, not on every device of a split batch.
       trajectories = jax.device_get(self._best(result, candidates, batch_problems))
       solve_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
@@ -364,34 +400,25 @@ class Planner:
           reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
         confirm_ms, o = 1e3 * (time.perf_counter() - begin), outcome[i]
         outcome[i] = _Outcome(traj, states, verdict, reason, o.time_ms + solve_ms + confirm_ms,
-                              o.iterations + int(iterations[j]), attempt)
+                              o.iterations + int(iterations[j]), attempt, method.name)
       todo = [i for i in todo if not outcome[i].verdict]
       if not todo:
         break
+    return todo
 
-    outputs = []
-    for i, o in enumerate(outcome):
-      expert = self.method.name
-      if not o.verdict and self.fallback:
-        begin = time.perf_counter()
-        solved, fallback_traj = self._ompl_plan(jax.device_get(jax.tree.map(lambda x: x[i], problems)))
-        if fallback_traj is None:
-          why = f"no path within {self.fallback_time:g} s"
-        else:
-          states, verdict, why = self._confirm(scene_lib.index_scene(batch, i), fallback_traj, solved)
-          if verdict:
-            o.traj, o.states, o.verdict, o.reason, expert = fallback_traj, states, verdict, why, "ompl"
-        if not o.verdict:  # both reasons: the learned or classical round's, then the fallback's own
-          o.reason = f"{o.reason}; the OMPL fallback: {why}"
-        o.time_ms += 1e3 * (time.perf_counter() - begin)
-      outputs.append(PlanOutput(
-          id=ids[i], method=self.method.name, success=o.verdict, plan_time_ms=o.time_ms,
-          duration_s=float(o.traj.duration) if o.states is not None else None,
-          dt=self.dt, states=o.states if o.verdict else None,
-          info={"iterations": o.iterations, "expert": expert, "devices": devices}
-          | ({"attempt": o.attempt} if self.method.attempts > 1 else {})
-          | ({} if o.verdict else {"failure": o.reason})))
-    return outputs
+  def _ompl_round(self, problem: trajopt.PlanningProblem, scene: scene_lib.Scene, o: _Outcome):
+    """Re-plans a failed problem with the OMPL-seeded optimiser, in place; a failure keeps both reasons."""
+    begin = time.perf_counter()
+    solved, traj = self._ompl_plan(problem)
+    if traj is None:
+      why = f"no path within {self.fallback_time:g} s"
+    else:
+      states, verdict, why = self._confirm(scene, traj, solved)
+      if verdict:
+        o.traj, o.states, o.verdict, o.reason, o.expert = traj, states, verdict, why, "ompl"
+    if not o.verdict:
+      o.reason = f"{o.reason}; the OMPL fallback: {why}"
+    o.time_ms += 1e3 * (time.perf_counter() - begin)
 
   def _confirm(self, scene: scene_lib.Scene, traj: traj_lib.Trajectory, solved: bool):
     """(states every dt, verdict, failure reason) of an optimised trajectory: the optimiser's acceptance,

@@ -24,7 +24,7 @@ def test_path_is_collision_free_and_optimised():
   np.testing.assert_allclose(path[-1, :2], goal[:2], atol=1e-5)
   for state in path:
     assert min(float(v) for v in clearance.state_clearances(scene, jnp.asarray(state, jnp.float32))) >= 0.0
-  p = planner.Planner("classical", fallback=True)
+  p = planner.Planner("classical", fallback="ompl")
   problem = planner.prepare(scene, jnp.asarray(start, jnp.float32), jnp.asarray(goal, jnp.float32))
   solved, traj = p._ompl_plan(problem)
   assert solved and 6.0 < float(traj.duration) < 30.0
@@ -41,7 +41,7 @@ def test_enclosed_goal_has_no_path():
 
 
 def test_failed_fallback_gives_both_reasons():
-  p = planner.Planner("classical", fallback=True, fallback_time=1.0)
+  p = planner.Planner("classical", fallback="ompl", fallback_time=1.0)
   (out,) = p.plan([_scene(RING)], [[-2.5, 0.0, 0.0] + Q0], [[2.5, 0.0, 0.0] + Q0])
   assert not out.success and out.info["expert"] == "classical"
   failure = out.info["failure"]

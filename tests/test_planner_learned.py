@@ -81,6 +81,30 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
     planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=5, attempts=2)
 
 
+def test_a_failed_plan_is_replanned_by_the_classical_fallback(ptdm_planner, monkeypatch):
+  """Every PTDM round made to fail: the classical fallback solves the easy problem and refuses the enclosed
+  one, whose failure gives both reasons."""
+  method, solve = ptdm_planner.method, ptdm_planner.method.solve
+
+  def every_round_fails(problems, attempt=0):
+    result, candidates = solve(problems, attempt)
+    return result._replace(success=result.success & False), candidates
+
+  monkeypatch.setattr(method, "solve", every_round_fails)
+  planner = planner_lib.Planner(method, fallback="classical")
+  easy, enclosed = _plan(planner, [EASY, ENCLOSED])
+  _check_plan(easy, EASY[0])
+  assert easy.method == "ptdm" and easy.info["expert"] == "classical"
+  assert not enclosed.success and enclosed.states is None
+  assert enclosed.info["failure"] == ("no candidate passed the optimiser's acceptance test; the classical fallback: "
+                                      "no base route from start to goal (every passage blocked for the base or the "
+                                      "arm's fixed column)")
+  with pytest.raises(ValueError, match="is the method itself"):
+    planner_lib.Planner("classical", fallback="classical")
+  with pytest.raises(ValueError, match="fallback: expected one of"):
+    planner_lib.Planner("classical", fallback=True)
+
+
 @pytest.mark.parametrize("method", ["atdm", "ddpm"])
 def test_baselines_solve_an_easy_problem(method, smoke_run, smoke_ddpm_dir):
   checkpoint = smoke_ddpm_dir if method == "ddpm" else smoke_run[1]
