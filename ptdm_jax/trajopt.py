@@ -488,11 +488,12 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       return _Progress(restart(search), multiplier, penalty, state.iteration + block_length, assessment,
                        converged, cost)
 
-    def cond(state):
-      return ((state.iteration < limit) & ~jnp.any(state.assessment.feasible & state.converged)
-              & jnp.any(candidates.active))
+    return jax.lax.while_loop(lambda state: running(state, candidates, limit), body, state)
 
-    return jax.lax.while_loop(cond, body, state)
+  def running(state, candidates, limit):
+    """Whether `run` goes on: under the limit, no feasible candidate converged, some candidate active."""
+    return ((state.iteration < limit) & ~jnp.any(state.assessment.feasible & state.converged)
+            & jnp.any(candidates.active))
 
   def start(search, multiplier, penalty):
     """A loop state at iteration 0. The loop reads an assessment only after a block; until then, a placeholder
@@ -514,11 +515,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       state = run(state, candidate, state.iteration + config.check_every, config.check_every, config.polish_fraction)
       return state, points.at[state.iteration // config.check_every - 1].set(state.search.x[0])
 
-    def another(carry):
-      state = carry[0]
-      return ((state.iteration < config.polish_iterations) & ~(state.converged[0] & state.assessment.feasible[0])
-              & candidate.active[0])  # as `run` stops: else no check would advance
-
+    another = lambda carry: running(carry[0], candidate, config.polish_iterations)  # else no check would advance
     alone = start(restart(one(progress.search)), one(progress.multiplier), one(progress.penalty))
     points = jnp.zeros((-(-config.polish_iterations // config.check_every), accepted.size), accepted.dtype)
     state, points = jax.lax.while_loop(another, check, (alone, points))
