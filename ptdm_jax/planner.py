@@ -339,6 +339,18 @@ class Planner:
         return f"exact check: {name} clearance {float(value):.4f} m < 0"
     return None
 
+  def compile_confirmation(self, scenes: list[scene_lib.Scene], longest_s: float = 40.0) -> None:
+    """Compiles the exact confirmation for the capacity `scenes` share, at every padded state count of a plan from
+    1.27 s to `longest_s` long. A plan compiles only the count it needs, so without this a timed plan of a new length
+    would include a compile (~2 s on a 2-core CPU)."""
+    if self.confirm != "exact":
+      return
+    scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes), 0)  # as `plan` pads them
+    count, longest = 128, len(traj_lib.pad_to_power_of_two(np.zeros((int(longest_s / self.dt) + 1, 1))))
+    while count <= longest:
+      jax.block_until_ready(self._clearances(scene, jnp.zeros((count, robot_lib.STATE_DIM), jnp.float32)))
+      count *= 2
+
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
     """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
     n = len(scenes)
