@@ -346,7 +346,7 @@ class Planner:
     if self.confirm != "exact":
       return
     scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes), 0)  # as `plan` pads them
-    count, longest = 128, len(traj_lib.pad_to_power_of_two(np.zeros((int(longest_s / self.dt) + 1, 1))))
+    count, longest = 128, 1 << int(longest_s / self.dt).bit_length()  # as pad_to_power_of_two pads its states
     while count <= longest:
       jax.block_until_ready(self._clearances(scene, jnp.zeros((count, robot_lib.STATE_DIM), jnp.float32)))
       count *= 2
@@ -392,7 +392,7 @@ class Planner:
     size, method = problems.start.shape[0], self.method
     for attempt in range(method.attempts):
       batch_problems = problems
-      if todo != list(range(len(todo))) or attempt:  # repeated to the batch's shape: the same compiled program
+      if todo != list(range(len(todo))):  # gathered, repeated to the batch's shape: the same compiled program
         rows = np.array(todo + todo[-1:] * (size - len(todo)))
         batch_problems = jax.tree.map(lambda x: x[rows], problems)
         if devices > 1:
