@@ -1,4 +1,5 @@
-"""The plan command end to end: readable problems are planned, unreadable lines get an error line."""
+"""The plan command end to end: readable problems are planned, unreadable lines get an error line; the planner's
+confirmation compiled ahead of timed plans."""
 
 import json
 
@@ -8,6 +9,7 @@ import numpy as np
 
 from envgen import scene_io
 from experiments import plan as plan_command
+from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot
 from ptdm_jax import scene as scene_lib
 
@@ -71,3 +73,20 @@ def test_plan_command_writes_checked_plans_and_error_lines(tmp_path):
   assert not by_id["in-box"]["success"] and "collision" in by_id["in-box"]["error"]
   assert not by_id["line6"]["success"] and "JSON" in by_id["line6"]["error"]
   assert not by_id["under-bar"]["success"] and "no base route" in by_id["under-bar"]["failure"]
+
+
+def test_compile_confirmation_covers_every_plan_length():
+  """After compile_confirmation, confirming a plan up to `longest_s` long compiles nothing; a longer one does."""
+  scene = scene_lib.make_scene(boxes=scene_lib.room_walls(), capacity=(9, 1, 1))  # a capacity no other test uses
+  p = planner_lib.Planner("classical")
+  before = p._clearances._cache_size()
+  p.compile_confirmation([scene], longest_s=3.0)
+  assert p._clearances._cache_size() == before + 3  # 128, 256 and 512 states
+  padded = scene_lib.index_scene(scene_lib.pad_and_stack([scene]), 0)
+  states = np.zeros((301, robot.STATE_DIM), np.float32)  # 3 s at 0.01 s
+  states[:, 3:] = robot.DDMOMA.tucked_joints
+  for count in (100, 200, 301):
+    assert p._collision(padded, states[:count]) is None
+  assert p._clearances._cache_size() == before + 3
+  p._collision(padded, np.repeat(states, 2, 0))
+  assert p._clearances._cache_size() == before + 4

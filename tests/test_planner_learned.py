@@ -5,7 +5,7 @@ import jax
 import numpy as np
 import pytest
 
-from ptdm_jax import clearance
+from ptdm_jax import clearance, ompl_fallback
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
@@ -81,16 +81,22 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
     planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=5, attempts=2)
 
 
-def test_a_failed_plan_is_replanned_by_the_classical_fallback(ptdm_planner, monkeypatch):
-  """Every PTDM round made to fail: the classical fallback solves the easy problem and refuses the enclosed
-  one, whose failure gives both reasons."""
-  method, solve = ptdm_planner.method, ptdm_planner.method.solve
+def _every_round_fails(method, monkeypatch):
+  """The method, its every round's verdict made a failure (its plans are still made)."""
+  solve = method.solve
 
   def every_round_fails(problems, attempt=0):
     result, candidates = solve(problems, attempt)
     return result._replace(success=result.success & False), candidates
 
   monkeypatch.setattr(method, "solve", every_round_fails)
+  return method
+
+
+def test_a_failed_plan_is_replanned_by_the_classical_fallback(ptdm_planner, monkeypatch):
+  """Every PTDM round made to fail: the classical fallback solves the easy problem and refuses the enclosed
+  one, whose failure gives both reasons."""
+  method = _every_round_fails(ptdm_planner.method, monkeypatch)
   planner = planner_lib.Planner(method, fallback="classical")
   easy, enclosed = _plan(planner, [EASY, ENCLOSED])
   _check_plan(easy, EASY[0])
@@ -103,6 +109,15 @@ def test_a_failed_plan_is_replanned_by_the_classical_fallback(ptdm_planner, monk
     planner_lib.Planner("classical", fallback="classical")
   with pytest.raises(ValueError, match="fallback: expected one of"):
     planner_lib.Planner("classical", fallback=True)
+
+
+@pytest.mark.skipif(not ompl_fallback.AVAILABLE, reason="OMPL is not installed")
+def test_a_failed_plan_is_replanned_by_the_ompl_fallback(ptdm_planner, monkeypatch):
+  """After a learned method, the OMPL fallback optimises its path with the classical planner's settings."""
+  method = _every_round_fails(ptdm_planner.method, monkeypatch)
+  (easy,) = _plan(planner_lib.Planner(method, fallback="ompl"), [EASY])
+  _check_plan(easy, EASY[0])
+  assert easy.method == "ptdm" and easy.info["expert"] == "ompl"
 
 
 @pytest.mark.parametrize("method", ["atdm", "ddpm"])
