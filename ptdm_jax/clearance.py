@@ -122,7 +122,15 @@ def path_state_clearances(scene: scene_lib.Scene, states: jax.Array, chunk: int 
   return _clearances(scene, states, centres, base, arm, robot)
 
 
-def path_clearances(scene: scene_lib.Scene, states: jax.Array, chunk: int = 64,
+def path_clearances(scene: scene_lib.Scene, states: jax.Array, count: jax.Array, block: int = 256, chunk: int = 64,
                     robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> Clearances:
-  """The least `path_state_clearances` of a path: the path is clear iff all are >= 0."""
-  return jax.tree.map(jnp.min, path_state_clearances(scene, states, chunk, robot))
+  """The least `path_state_clearances` of the first `count` of states (M, 10), M a multiple of `block`: the path
+  is clear iff all are >= 0. The states after `count` must repeat the last one (as `trajectory.repeat_last` does).
+
+  Blocks of `block` states are measured until `count` is covered, so one compiled program serves every path up to
+  M states at the work of at most one block more than its own.
+  """
+  blocks = states.reshape(-1, block, states.shape[-1])
+  least = lambda i: jax.tree.map(jnp.min, path_state_clearances(scene, blocks[i], chunk, robot))
+  body = lambda carry: (carry[0] + 1, jax.tree.map(jnp.minimum, carry[1], least(carry[0])))
+  return jax.lax.while_loop(lambda carry: carry[0] * block < count, body, (1, least(0)))[1]

@@ -37,6 +37,8 @@ from ptdm_jax import trajopt
 from ptdm_jax import validate
 
 DT = 0.01
+# A plan's 0.01 s states are confirmed in a buffer of this many (plans up to 40.96 s share one compiled program).
+CONFIRM_BUFFER = 4096
 
 
 @dataclasses.dataclass
@@ -332,24 +334,19 @@ class Planner:
       if np.any(scene_hit):
         return "the referee found a collision with the scene"
       return "the referee found a self-collision" if np.any(self_hit) else None
-    padded = traj_lib.pad_to_power_of_two(states)
-    c = jax.device_get(self._clearances(scene, jnp.asarray(padded, jnp.float32)))
+    padded = traj_lib.repeat_last(states, CONFIRM_BUFFER * -(-len(states) // CONFIRM_BUFFER))
+    c = jax.device_get(self._clearances(scene, jnp.asarray(padded, jnp.float32), len(states)))
     for name, value in c._asdict().items():
       if value < 0.0:
         return f"exact check: {name} clearance {float(value):.4f} m < 0"
     return None
 
-  def compile_confirmation(self, scenes: list[scene_lib.Scene], longest_s: float = 40.0) -> None:
-    """Compiles the exact confirmation for the capacity `scenes` share, at every padded state count of a plan from
-    1.27 s to `longest_s` long. A plan compiles only the count it needs, so without this a timed plan of a new length
-    would include a compile (~2 s on a 2-core CPU)."""
-    if self.confirm != "exact":
-      return
-    scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes), 0)  # as `plan` pads them
-    count, longest = 128, 1 << int(longest_s / self.dt).bit_length()  # as pad_to_power_of_two pads its states
-    while count <= longest:
-      jax.block_until_ready(self._clearances(scene, jnp.zeros((count, robot_lib.STATE_DIM), jnp.float32)))
-      count *= 2
+  def compile_confirmation(self, scenes: list[scene_lib.Scene]) -> None:
+    """Compiles the exact confirmation for the capacity `scenes` share, so that a timed plan includes no compile
+    (~2 s on a 2-core CPU) even where every plan before it failed the optimiser and was never confirmed."""
+    if self.confirm == "exact":
+      scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes), 0)  # as `plan` pads them
+      jax.block_until_ready(self._clearances(scene, jnp.zeros((CONFIRM_BUFFER, robot_lib.STATE_DIM)), 1))
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
     """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""

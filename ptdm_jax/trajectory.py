@@ -182,10 +182,15 @@ def states_every(traj: Trajectory, dt: float = 0.01) -> np.ndarray:
   return states[:steps + 1]
 
 
+def repeat_last(states: np.ndarray, size: int) -> np.ndarray:
+  """States (M, D), M <= size, with the last one repeated up to `size` rows, so that jitted checks of
+  trajectories of many lengths share one compiled program."""
+  return np.concatenate([states, np.repeat(states[-1:], size - len(states), 0)])
+
+
 def pad_to_power_of_two(states: np.ndarray) -> np.ndarray:
-  """States (M, D) with the last one repeated up to the next power of two of M, so that jitted checks of
-  trajectories of any length share one compiled program per bucket."""
-  return np.concatenate([states, np.repeat(states[-1:], (1 << (len(states) - 1).bit_length()) - len(states), 0)])
+  """`repeat_last` up to the next power of two of M: one compiled program per bucket."""
+  return repeat_last(states, 1 << (len(states) - 1).bit_length())
 
 
 def clamped_control(start: jax.Array, goal_channels: jax.Array, interior: jax.Array) -> jax.Array:

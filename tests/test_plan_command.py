@@ -75,18 +75,19 @@ def test_plan_command_writes_checked_plans_and_error_lines(tmp_path):
   assert not by_id["under-bar"]["success"] and "no base route" in by_id["under-bar"]["failure"]
 
 
-def test_compile_confirmation_covers_every_plan_length():
-  """After compile_confirmation, confirming a plan up to `longest_s` long compiles nothing; a longer one does."""
+def test_one_compiled_confirmation_covers_every_plan_length():
+  """After compile_confirmation, confirming a plan of up to CONFIRM_BUFFER states compiles nothing; a longer one
+  compiles once more."""
   scene = scene_lib.make_scene(boxes=scene_lib.room_walls(), capacity=(9, 1, 1))  # a capacity no other test uses
   p = planner_lib.Planner("classical")
   before = p._clearances._cache_size()
-  p.compile_confirmation([scene], longest_s=3.0)
-  assert p._clearances._cache_size() == before + 3  # 128, 256 and 512 states
+  p.compile_confirmation([scene])
+  assert p._clearances._cache_size() == before + 1
   padded = scene_lib.index_scene(scene_lib.pad_and_stack([scene]), 0)
-  states = np.zeros((301, robot.STATE_DIM), np.float32)  # 3 s at 0.01 s
+  states = np.zeros((planner_lib.CONFIRM_BUFFER + 1, robot.STATE_DIM), np.float32)
   states[:, 3:] = robot.DDMOMA.tucked_joints
-  for count in (100, 200, 301):
+  for count in (100, 301, planner_lib.CONFIRM_BUFFER):
     assert p._collision(padded, states[:count]) is None
-  assert p._clearances._cache_size() == before + 3
-  p._collision(padded, np.repeat(states, 2, 0))
-  assert p._clearances._cache_size() == before + 4
+  assert p._clearances._cache_size() == before + 1
+  assert p._collision(padded, states) is None
+  assert p._clearances._cache_size() == before + 2

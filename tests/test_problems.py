@@ -10,6 +10,7 @@ import pytest
 from envgen import families, problems
 from ptdm_jax import clearance, geodesic, robot
 from ptdm_jax import scene as scene_lib
+from ptdm_jax import trajectory as traj_lib
 
 BATCH = 4  # as in test_envgen, so the compiled generators are shared
 CAPACITY = (76, 10, 25)  # one padded capacity for all families: one compiled sampler
@@ -203,7 +204,10 @@ def test_path_distances_on_the_nearest_boxes_match_every_box():
   assert np.all(arm <= exact_arm + 1e-5) and np.any(arm < exact_arm - 0.1)
   near = exact_arm < 0.05
   np.testing.assert_allclose(arm[near], exact_arm[near], atol=1e-5)
-  # The path's clearances: the minima of every state's, their scene part from the nearest boxes.
-  whole = jax.tree.map(jnp.min, _clearances(jax.tree.map(lambda x: jnp.stack([x] * len(states)), scene), states))
-  path = jax.jit(clearance.path_clearances, static_argnums=2)(scene, states, 8)
-  np.testing.assert_allclose(np.array(path), np.array(whole), atol=1e-5)
+  # The path's clearances: the minima of every state's, their scene part from the nearest boxes, measured in blocks
+  # of 16 states up to the count (61: four blocks, the last filled up; 16: the first block only).
+  path = jax.jit(clearance.path_clearances, static_argnames=("block", "chunk"))
+  filled = jnp.asarray(traj_lib.repeat_last(np.asarray(states), 64))
+  for count in (61, 16):
+    whole = jax.tree.map(jnp.min, _clearances(jax.tree.map(lambda x: jnp.stack([x] * count), scene), states[:count]))
+    np.testing.assert_allclose(np.array(path(scene, filled, count, block=16, chunk=8)), np.array(whole), atol=1e-5)
