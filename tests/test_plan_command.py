@@ -2,6 +2,9 @@
 confirmation compiled ahead of timed plans."""
 
 import json
+import os
+import subprocess
+import sys
 
 import jax
 import jax.numpy as jnp
@@ -14,6 +17,7 @@ from ptdm_jax import robot
 from ptdm_jax import scene as scene_lib
 
 Q0 = [0.0] * 7
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _independent_check(scene, states, dt):
@@ -91,3 +95,16 @@ def test_one_compiled_confirmation_covers_every_plan_length():
   assert p._clearances._cache_size() == before + 1
   assert p._collision(padded, states) is None
   assert p._clearances._cache_size() == before + 2
+
+
+def test_commands_turn_on_the_compilation_cache_unless_one_is_set(tmp_path):
+  """`import experiments` sets JAX's persistent cache to $PTDM_JAX_CACHE (off when empty) and keeps one already set."""
+  code = "import experiments, jax; print(jax.config.jax_compilation_cache_dir)"
+  env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+  for value, expected in ((str(tmp_path), str(tmp_path)), ("", "None")):
+    out = subprocess.run([sys.executable, "-c", code], env=env | {"PTDM_JAX_CACHE": value}, capture_output=True,
+                         text=True, check=True, cwd=ROOT).stdout.split()
+    assert out[-1] == expected
+  kept = env | {"PTDM_JAX_CACHE": str(tmp_path), "JAX_COMPILATION_CACHE_DIR": str(tmp_path / "mine")}
+  out = subprocess.run([sys.executable, "-c", code], env=kept, capture_output=True, text=True, check=True, cwd=ROOT)
+  assert out.stdout.split()[-1] == str(tmp_path / "mine")
