@@ -82,7 +82,10 @@ def test_plan_command_writes_checked_plans_and_error_lines(tmp_path):
 def test_one_compiled_confirmation_covers_every_plan_length():
   """After compile_confirmation, confirming a plan of up to CONFIRM_BUFFER states compiles nothing; a longer one
   compiles once more."""
-  scene = scene_lib.make_scene(boxes=scene_lib.room_walls(), capacity=(9, 1, 1))  # a capacity no other test uses
+  # Seven spheres in a corner: their capacity bucket (4, 8, 1) is one no other test plans in, so the compile counted
+  # here is this test's own.
+  corner = [((4.5, 4.5 - 0.2 * i, 0.1), 0.05) for i in range(7)]
+  scene = scene_lib.make_scene(boxes=scene_lib.room_walls(), spheres=corner)
   p = planner_lib.Planner("classical")
   before = p._clearances._cache_size()
   p.compile_confirmation([scene])
