@@ -346,7 +346,7 @@ class Planner:
     (~2 s on a 2-core CPU) even where every plan before it failed the optimiser and was never confirmed."""
     if self.confirm == "exact":
       scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes), 0)  # as `plan` pads them
-      jax.block_until_ready(self._clearances(scene, jnp.zeros((CONFIRM_BUFFER, robot_lib.STATE_DIM)), 1))
+      self._collision(scene, np.zeros((1, robot_lib.STATE_DIM), np.float32))  # a plan's call: its shapes and types
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
     """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
