@@ -37,9 +37,9 @@ ALL_METHODS = (*planner_lib.LEARNED_METHODS, *(m for m in planner_lib.METHODS if
 WITH_FALLBACK = tuple(f"{m}+classical" for m in planner_lib.LEARNED_METHODS)
 
 
-def make_planner(spec: str, family: str, args) -> planner_lib.Planner:
+def make_planner(spec: str, family: str, args, min_capacity=(1, 1, 1)) -> planner_lib.Planner:
   method, _, fallback = spec.partition("+")
-  kwargs = {"fallback": fallback} if fallback else {}
+  kwargs = {"min_capacity": min_capacity} | ({"fallback": fallback} if fallback else {})
   if method in planner_lib.LEARNED_METHODS:
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
@@ -53,21 +53,25 @@ def plan_all(planner, problems, desc: str) -> list:
           for p in tqdm(problems, desc=desc, unit="plan", file=sys.stderr, leave=False)]
 
 
+_prepare_batch = jax.jit(jax.vmap(planner_lib.prepare))  # compiled once per family, shared by the learned methods
+
+
 def diversity(method: planner_lib.LearnedMethod, problems, counts) -> dict:
-  """Mean D.S. of the raw network paths per sample count."""
-  out = {}
+  """Mean D.S. of the raw network paths per sample count. The first n of one draw of the most samples are the
+  n-sample draw itself (tests/test_planner_learned.py), so the network compiles once, not once per count."""
+  if not counts:
+    return {}
   scenes = [p.scene for p in problems]
   batch = scene_lib.pad_and_stack(scenes)
-  prepared = jax.vmap(planner_lib.prepare)(batch, np.stack([p.start for p in problems]).astype(np.float32),
-                                           np.stack([p.goal for p in problems]).astype(np.float32))
-  for n in counts:
-    paths = method.sample_paths(prepared, n)
-    out[n] = float(np.mean([metrics.diversity_score(paths[i], scenes[i]) for i in range(len(problems))]))
-  return out
+  prepared = _prepare_batch(batch, np.stack([p.start for p in problems]).astype(np.float32),
+                            np.stack([p.goal for p in problems]).astype(np.float32))
+  paths = method.sample_paths(prepared, max(counts))
+  per_problem = [metrics.diversity_scores(paths[i], scenes[i], counts) for i in range(len(problems))]
+  return {n: float(np.mean([scores[n] for scores in per_problem])) for n in counts}
 
 
-def row_of(problems, outputs) -> dict:
-  strict = np.array([benchmarking.strict_success(p, o) for p, o in zip(problems, outputs)])
+def row_of(problems, outputs, min_capacity) -> dict:
+  strict = np.array([benchmarking.strict_success(p, o, min_capacity) for p, o in zip(problems, outputs)])
   times = np.array([o.plan_time_ms for o in outputs])
   durations = np.array([o.duration_s if s else np.nan for o, s in zip(outputs, strict)], dtype=float)
   return {"problems": len(outputs), "success_rate": float(np.mean(strict)),
@@ -176,23 +180,25 @@ def main(argv=None) -> int:
   order = sorted(methods, key=lambda m: m != "classical")
   for family in args.families.split(","):
     problems = heldout.heldout_problems(family, num, args.seed)
+    # Every scene padded to the largest one's slots: each method compiles once per family, not once per size.
+    capacity = scene_lib.common_capacity([p.scene for p in problems])
     rows = result["families"].setdefault(family, {})
     for method in order:
       method_began = time.perf_counter()
       try:
-        planner = make_planner(method, family, args)
+        planner = make_planner(method, family, args, capacity)
       except ValueError as err:  # a missing checkpoint or package: report, go on
         rows[method] = {"skipped": str(err)}
         print(f"{family} {method}: skipped ({err})", file=sys.stderr)
         continue
-      row = row_of(problems, plan_all(planner, problems, f"{family} {method}"))
+      row = row_of(problems, plan_all(planner, problems, f"{family} {method}"), capacity)
       if args.batch > 1:
         row["plans_per_s_batched"] = benchmarking.batched_rate(planner, problems, args.batch)
       if isinstance(planner.method, planner_lib.LearnedMethod) and not planner.fallback:  # once per network
         row["diversity"] = {str(k): v for k, v in diversity(planner.method, problems, counts).items()}
         by_samples = {}
         for n in counts if sweep_problems else ():
-          swept = make_planner(method, family, argparse.Namespace(**{**vars(args), "samples": n}))
+          swept = make_planner(method, family, argparse.Namespace(**{**vars(args), "samples": n}), capacity)
           by_samples[str(n)] = float(np.median([o.plan_time_ms for o in plan_all(swept, problems[:sweep_problems],
                                                                                    f"{method} x{n}")]))
         row["plan_time_by_samples"] = by_samples or None

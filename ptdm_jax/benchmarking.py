@@ -53,7 +53,7 @@ def warm_up(planner, batches) -> int:
   after it never includes compilation (a classical fallback's included); returns the number of buckets."""
   first = {}
   for b in batches:
-    first.setdefault(scene_lib.common_capacity([p.scene for p in b]), b)  # what Planner.plan compiles for
+    first.setdefault(scene_lib.common_capacity([p.scene for p in b], planner.min_capacity), b)  # as `plan` pads
   for b in first.values():
     for p in (planner, planner.backup) if planner.backup else (planner,):
       _plan_batch(p, b)
@@ -99,12 +99,13 @@ def write_result(name: str, payload: dict, directory: str = "results") -> str:
   return path
 
 
-def strict_success(problem, output) -> bool:
-  """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision)."""
+def strict_success(problem, output, min_capacity: tuple[int, int, int] = (1, 1, 1)) -> bool:
+  """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision), its scene
+  padded to at least `min_capacity` slots (one referee, compiled once, for a family's problems)."""
   from ptdm_jax import validate  # MuJoCo is only needed here
   if not output.success:
     return False
-  referee = validate.make_referee(scene_lib.capacity_bucket(problem.scene.counts()))
+  referee = validate.make_referee(scene_lib.common_capacity([problem.scene], min_capacity))
   scene = scene_lib.pad_scene(problem.scene, referee.capacity)
   scene_hit, self_hit = referee.check(scene, output.states, check_limits=False)
   return not (np.any(scene_hit) or np.any(self_hit))

@@ -6,6 +6,7 @@ over the room) whose centres lie inside one of the robot's collision spheres at 
 
 from __future__ import annotations
 
+import functools
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -38,14 +39,29 @@ def swept_voxels(path: jax.Array, bounds_min: jax.Array, shape: tuple[int, int, 
   return grid.at[flat[:, 0], flat[:, 1], flat[:, 2]].max(inside.reshape(-1), mode="drop")
 
 
-def diversity_score(paths: jax.Array, scene: scene_lib.Scene, resolution: float = VOXEL) -> jax.Array:
-  """D.S. of (S, M, 10) paths in a scene's room (0: all identical, towards 1: disjoint)."""
+@functools.partial(jax.jit, static_argnums=(2, 3))
+def _swept_volumes(paths: jax.Array, bounds_min: jax.Array, shape: tuple[int, int, int], resolution: float):
+  return jax.vmap(swept_voxels, (0, None, None, None))(paths, bounds_min, shape, resolution)
+
+
+def diversity_scores(paths: jax.Array, scene: scene_lib.Scene, counts, resolution: float = VOXEL) -> dict[int, float]:
+  """{n: D.S. of the first n of (S, M, 10) paths} for each n in `counts`, from one pass over the swept volumes."""
+  if not all(1 <= n <= len(paths) for n in counts):
+    raise ValueError(f"counts: {list(counts)} must lie in 1..{len(paths)} (the paths given)")
   extent = np.asarray(scene.bounds_max) - np.asarray(scene.bounds_min)
   shape = tuple(int(n) for n in np.ceil(extent / resolution))
-  volumes = jax.vmap(swept_voxels, (0, None, None, None))(paths, scene.bounds_min, shape, resolution)
-  union = jnp.any(volumes, axis=0)
-  iou = jnp.sum(volumes, axis=(1, 2, 3)) / jnp.maximum(jnp.sum(union), 1)  # V_i is inside the union
-  return 1.0 - jnp.mean(iou)
+  volumes = np.asarray(_swept_volumes(jnp.asarray(paths), jnp.asarray(scene.bounds_min), shape, float(resolution)))
+  scores = {}
+  for n in counts:
+    union = np.sum(np.any(volumes[:n], axis=0))
+    iou = np.sum(volumes[:n], axis=(1, 2, 3)) / max(int(union), 1)  # V_i is inside the union
+    scores[n] = float(1.0 - np.mean(iou))
+  return scores
+
+
+def diversity_score(paths: jax.Array, scene: scene_lib.Scene, resolution: float = VOXEL) -> float:
+  """D.S. of (S, M, 10) paths in a scene's room (0: all identical, towards 1: disjoint)."""
+  return diversity_scores(paths, scene, [len(paths)], resolution)[len(paths)]
 
 
 def planning_ratio(durations: np.ndarray, classical_durations: np.ndarray) -> float | None:

@@ -277,10 +277,14 @@ class Planner:
   learned planner's safety net: the two fail on different problems), "ompl" with OMPL-seeded optimisation. A
   plan's `info["expert"]` names the method that made it (and `attempt`, that method's round); its time includes the
   failed rounds before. The classical fallback is a planner of its own, `backup`, compiled when first needed.
+
+  `min_capacity` pads every scene to at least these (boxes, spheres, cylinders) slots: a benchmark gives its
+  largest scene's, so that a family's problems share one compiled program whatever their sizes.
   """
 
   def __init__(self, method: str | Method = "classical", dt: float = DT, confirm: str = "exact",
-               fallback: str | None = None, fallback_time: float = 2.0, devices: int | None = None, **method_kwargs):
+               fallback: str | None = None, fallback_time: float = 2.0, devices: int | None = None,
+               min_capacity: tuple[int, int, int] = (1, 1, 1), **method_kwargs):
     if confirm not in ("exact", "mjx"):
       raise ValueError(f"confirm: expected 'exact' or 'mjx', got {confirm!r}")
     if fallback not in FALLBACKS:
@@ -297,13 +301,17 @@ class Planner:
       self.method.replicate(jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
     self.dt = dt
     self.confirm = confirm
+    if len(min_capacity) != 3 or min(min_capacity) < 1:
+      raise ValueError(f"min_capacity: expected (boxes, spheres, cylinders) >= 1 each, got {min_capacity}")
+    self.min_capacity = tuple(int(c) for c in min_capacity)
     self._prepare = jax.jit(jax.vmap(prepare))
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
     self._clearances = jax.jit(clearance.path_clearances)
     # A classical fallback re-plans a batch's failures in one batch. The OMPL one re-plans them on the host, one at
     # a time, then optimises its path as a single candidate; without the ompl package it is left out.
     self.fallback = fallback if fallback != "ompl" or ompl_fallback.AVAILABLE else None
-    self.backup = Planner("classical", dt, confirm, devices=devices) if fallback == "classical" else None
+    self.backup = (Planner("classical", dt, confirm, devices=devices, min_capacity=min_capacity)
+                   if fallback == "classical" else None)
     self.fallback_time = fallback_time
     self._optimize_one = jax.jit(self._optimize_seed, static_argnums=2)
 
@@ -345,7 +353,7 @@ class Planner:
     """Compiles the exact confirmation for the capacity `scenes` share, so that a timed plan includes no compile
     (~2 s on a 2-core CPU) even where every plan before it failed the optimiser and was never confirmed."""
     if self.confirm == "exact":
-      scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes), 0)  # as `plan` pads them
+      scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes, self.min_capacity), 0)  # as `plan` pads them
       self._collision(scene, np.zeros((1, robot_lib.STATE_DIM), np.float32))  # a plan's call: its shapes and types
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
@@ -354,7 +362,7 @@ class Planner:
     ids = [str(i) for i in range(n)] if ids is None else [str(i) for i in ids]
     starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
-    batch = scene_lib.pad_and_stack(scenes)
+    batch = scene_lib.pad_and_stack(scenes, self.min_capacity)
     inputs = (batch, starts, goals)
     devices = self._split.mesh.size if n >= self._split.mesh.size else 1
     if devices > 1:  # padded to a multiple of the devices with copies of the last problem

@@ -207,14 +207,14 @@ def capacity_bucket(counts: tuple[int, int, int]) -> tuple[int, int, int]:
   return tuple(1 << max(0, int(n) - 1).bit_length() for n in counts)
 
 
-def common_capacity(scenes: list[Scene]) -> tuple[int, int, int]:
-  """The capacity bucket that holds every scene of `scenes` (one compiled program for all of them)."""
-  return capacity_bucket(tuple(int(c) for c in np.max([s.counts() for s in scenes], axis=0)))
+def common_capacity(scenes: list[Scene], floor: tuple[int, int, int] = (1, 1, 1)) -> tuple[int, int, int]:
+  """The capacity bucket that holds every scene of `scenes` and `floor` slots (one compiled program for all)."""
+  return capacity_bucket(tuple(int(c) for c in np.max([s.counts() for s in scenes] + [floor], axis=0)))
 
 
-def pad_and_stack(scenes: list[Scene]) -> Scene:
-  """Scenes padded to their common capacity bucket and stacked into one batch."""
-  capacity = common_capacity(scenes)
+def pad_and_stack(scenes: list[Scene], floor: tuple[int, int, int] = (1, 1, 1)) -> Scene:
+  """Scenes padded to their common capacity bucket (at least `floor`) and stacked into one batch."""
+  capacity = common_capacity(scenes, floor)
   return stack_scenes([pad_scene(s, capacity) for s in scenes])
 
 

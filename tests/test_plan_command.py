@@ -1,6 +1,7 @@
 """The plan command end to end: readable problems are planned, unreadable lines get an error line; the planner's
 confirmation compiled ahead of timed plans."""
 
+import collections
 import json
 import os
 import subprocess
@@ -9,9 +10,11 @@ import sys
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from envgen import scene_io
 from experiments import plan as plan_command
+from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot
 from ptdm_jax import scene as scene_lib
@@ -98,6 +101,27 @@ def test_one_compiled_confirmation_covers_every_plan_length():
   assert p._clearances._cache_size() == before + 1
   assert p._collision(padded, states) is None
   assert p._clearances._cache_size() == before + 2
+
+
+def test_a_capacity_floor_plans_scenes_of_every_size_with_one_program():
+  """With min_capacity, scenes whose own buckets differ (4 and 8 boxes) are padded alike: one compile for both."""
+  problem = collections.namedtuple("Problem", "scene start goal")
+  start, goal = [-3.0, -3.0, 0.0] + Q0, [3.0, -3.0, 0.0] + Q0
+  pillars = [((x, 2.0, 0.5), (0.3, 0.3, 1.0), 0.0) for x in (-2.0, 0.0, 2.0)]
+  small = problem(scene_lib.make_scene(boxes=scene_lib.room_walls()), start, goal)
+  large = problem(scene_lib.make_scene(boxes=scene_lib.room_walls() + pillars), start, goal)
+  assert scene_lib.common_capacity([small.scene]) != scene_lib.common_capacity([large.scene])
+  p = planner_lib.Planner("classical", min_capacity=(8, 1, 1))
+  assert benchmarking.warm_up(p, [[small], [large]]) == 1
+  before = p.method._solve._cache_size()
+  for q in (small, large):
+    (out,) = p.plan([q.scene], [q.start], [q.goal])
+    assert out.success, out.info
+    _independent_check(q.scene, out.states, out.dt)
+  assert p.method._solve._cache_size() == before
+  assert benchmarking.strict_success(large, out, p.min_capacity)  # the referee of the floored capacity
+  with pytest.raises(ValueError, match="min_capacity"):
+    planner_lib.Planner("classical", min_capacity=(0, 1, 1))
 
 
 def test_commands_turn_on_the_compilation_cache_unless_one_is_set(tmp_path):

@@ -129,6 +129,20 @@ def test_baselines_solve_an_easy_problem(method, smoke_run, smoke_ddpm_dir):
   assert not enclosed.success
 
 
+@pytest.mark.parametrize("method", ["ptdm", "atdm", "ddpm"])
+def test_fewer_samples_are_the_first_of_more(method, smoke_run, smoke_ddpm_dir):
+  # The benchmark's D.S. sweep draws the most samples once and reads the first n of them as the n-sample draw:
+  # ranks are taken in order and JAX's noise along the sample axis does not depend on how many are drawn.
+  checkpoint = smoke_ddpm_dir if method == "ddpm" else smoke_run[1]
+  sampler = planner_lib.LearnedMethod(method, checkpoint=checkpoint, ddpm_steps=5)
+  scene, start, goal = ENCLOSED
+  problems = jax.vmap(planner_lib.prepare)(scene_lib.pad_and_stack([scene, EASY[0]]),
+                                           np.float32([start, EASY[1]]), np.float32([goal, EASY[2]]))
+  more, fewer = sampler.sample_paths(problems, 4), sampler.sample_paths(problems, 2)
+  assert more.shape == (2, 4, 64, 10)
+  np.testing.assert_array_equal(more[:, :2], fewer)
+
+
 def test_wrong_checkpoints_give_clear_errors(smoke_run, tmp_path):
   with pytest.raises(ValueError, match="not a folder"):
     planner_lib.Planner("ptdm", checkpoint=str(tmp_path / "nowhere"))
