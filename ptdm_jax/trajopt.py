@@ -11,7 +11,7 @@ keeps the shortest feasible one (optionally polished further on its own); vmap i
 from __future__ import annotations
 
 import dataclasses
-from typing import NamedTuple
+from typing import Any, Callable, NamedTuple
 
 import jax
 import jax.flatten_util
@@ -522,18 +522,10 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     final = jax.tree.map(lambda a: a[0], complete(state, candidate))
     no_slower = lambda checked: checked.feasible & (checked.duration <= assessment.duration[best])
 
-    # When the last point fails, the checked points are measured backwards from the one before it, up to the first
-    # that passes: usually one or two, which bounds the work of a vmap over problems too (its loop runs until every
-    # problem's search has stopped). If none passes, the accepted point stays.
-    def back(carry):
-      i, _, _ = carry
-      checked = assess_all(unravel_all(points[i][None]), candidate, problem, config)
-      return i - 1, points[i], jax.tree.map(lambda a: a[0], checked)
-
-    searching = lambda carry: (carry[0] >= 0) & ~no_slower(carry[2])
-    last = state.iteration // config.check_every - 1
-    _, x, done = jax.lax.while_loop(searching, back, (last - 1, state.search.x[0], final))
-    better = no_slower(done)
+    measure = lambda point: jax.tree.map(lambda a: a[0], assess_all(unravel_all(point[None]), candidate, problem,
+                                                                     config))
+    x, done, better = latest_passing(points, state.iteration // config.check_every, state.search.x[0], final,
+                                     measure, no_slower)  # if none passes, the accepted point stays
     x = progress.search.x.at[best].set(jnp.where(better, x, accepted))
     assessment = jax.tree.map(lambda a, b: a.at[best].set(jnp.where(better, b, a[best])), assessment, done)
     return x, assessment, state.iteration
@@ -595,6 +587,24 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
         lambda: (x, assessment, jnp.asarray(0)))
     iterations, best = iterations + polished, _best(assessment)
   return Result(unravel_all(x), assessment, best, jnp.any(assessment.feasible), iterations)
+
+
+def latest_passing(points: jax.Array, count: jax.Array, last: jax.Array, checked: Any, measure: Callable,
+                   passes: Callable) -> tuple[jax.Array, Any, jax.Array]:
+  """(point, its assessment, whether it passes) of the latest of `count` checked points that passes.
+
+  The last point, `last`, comes measured (`checked`); when it fails, points[count - 2], points[count - 3], ... are
+  measured backwards, up to the first that passes: usually one or two, which bounds the work of a vmap over
+  problems too (its loop runs until every problem's search has stopped). Without a passing one, the search ends
+  at points[0], failing.
+  """
+  def back(carry):
+    i, _, _ = carry
+    return i - 1, points[i], measure(points[i])
+
+  searching = lambda carry: (carry[0] >= 0) & ~passes(carry[2])
+  _, x, done = jax.lax.while_loop(searching, back, (count - 2, last, checked))
+  return x, done, passes(done)
 
 
 def _best(assessment: Assessment) -> jax.Array:

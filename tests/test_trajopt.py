@@ -149,6 +149,23 @@ def test_polishing_shortens_the_accepted_plan():
   _check_independently(scene, trajopt.best_trajectory(polished, candidate, problem))
 
 
+@pytest.mark.parametrize("pattern, count, expected", [
+    ("FTTFF", 5, 2),   # the last two fail: the latest that passes before them
+    ("TFFFT", 5, 4),   # the last passes: kept, nothing measured
+    ("TFFTT", 3, 0),   # slots past `count` are stale buffer rows, never read
+    ("FFF", 3, None),  # none passes
+    ("F", 1, None)])   # one check, failing: nothing earlier to fall back to
+def test_the_polish_falls_back_to_its_latest_passing_point(pattern, count, expected):
+  passing = jnp.array([c == "T" for c in pattern])
+  points = jnp.arange(len(pattern), dtype=jnp.float32)[:, None]  # point i is [i]
+  measure = lambda point: passing[point[0].astype(jnp.int32)]
+  x, checked, ok = trajopt.latest_passing(points, jnp.asarray(count), points[count - 1], passing[count - 1],
+                                          measure, lambda passed: passed)
+  assert bool(ok) == (expected is not None) and bool(checked) == bool(ok)
+  if expected is not None:
+    assert float(x[0]) == expected
+
+
 def test_doorway_is_used():
   # A tall wall across the room at x = 0 with a 1.2 m doorway centred at y = 2.
   wall = [((0.0, -1.7, 0.8), (0.2, 6.6, 1.6), 0.0), ((0.0, 4.3, 0.8), (0.2, 1.4, 1.6), 0.0)]
