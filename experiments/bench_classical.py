@@ -20,12 +20,15 @@ from tqdm import tqdm
 from envgen import families, heldout
 from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
+from ptdm_jax import scene as scene_lib
 
 
-def run_family(planner, problems, batch: int) -> dict:
+def run_family(problems, batch: int) -> dict:
+  # Every scene padded to the largest one's slots: one compiled program (and referee) for the family.
+  capacity = scene_lib.common_capacity([p.scene for p in problems])
+  planner = planner_lib.Planner("classical", min_capacity=capacity)
   outputs = []
-  # Compile outside the timed loop: one problem of every capacity bucket is planned first.
-  buckets = benchmarking.warm_up(planner, [[p] for p in problems])
+  buckets = benchmarking.warm_up(planner, [[p] for p in problems])  # compiles outside the timed loop
   for p in tqdm(problems, unit="plan", file=sys.stderr, leave=False):
     outputs.extend(planner.plan([p.scene], [p.start], [p.goal], ids=[p.id]))
   times = np.array([o.plan_time_ms for o in outputs])
@@ -34,7 +37,7 @@ def run_family(planner, problems, batch: int) -> dict:
   for o in outputs:
     if not o.success:
       failures[o.info.get("failure", "?")] = failures.get(o.info.get("failure", "?"), 0) + 1
-  strict = [benchmarking.strict_success(p, o) for p, o in zip(problems, outputs)]
+  strict = [benchmarking.strict_success(p, o, capacity) for p, o in zip(problems, outputs)]
   row = {"problems": len(outputs), "capacity_buckets": buckets, "success_rate": float(np.mean(strict)),
          "planner_verdict_rate": float(np.mean([o.success for o in outputs])),
          "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),
@@ -53,11 +56,10 @@ def main(argv=None) -> int:
   parser.add_argument("--seed", type=int, default=heldout.HELDOUT_SEED)
   args = parser.parse_args(argv)
   print(f"device: {benchmarking.device_name()}", file=sys.stderr)
-  planner = planner_lib.Planner("classical")
   result = {"seed": args.seed, "num": args.num, "families": {}}
   for family in args.families.split(","):
     problems = heldout.heldout_problems(family, args.num, args.seed)
-    row = run_family(planner, problems, args.batch)
+    row = run_family(problems, args.batch)
     result["families"][family] = row
     print(f"{family}: S.R. {100 * row['success_rate']:.1f}%  T.P. median {row['plan_time_ms_median']:.1f} ms "
           f"p95 {row['plan_time_ms_p95']:.1f} ms  T.D. {row['duration_s_mean']}  failures {row['failures']}",
