@@ -1,5 +1,7 @@
 """Learned methods through the planner API: easy problems solved, impossible ones refused, batch ==
-single, and clear errors for wrong checkpoints. Models are the tiny smoke runs of conftest."""
+single, clear errors for wrong checkpoints, and the benchmark command. Models are the tiny smoke runs of conftest."""
+
+import json
 
 import jax
 import numpy as np
@@ -155,3 +157,34 @@ def test_wrong_checkpoints_give_clear_errors(smoke_run, tmp_path):
   (tmp_path / "empty").mkdir()
   with pytest.raises(ValueError, match="config.json"):
     planner_lib.Planner("ptdm", checkpoint=str(tmp_path / "empty"))
+
+
+def test_the_benchmark_command_end_to_end(smoke_run, tmp_path, monkeypatch):
+  """`experiments.benchmark` on an easy and an enclosed problem of different capacity buckets: every row, one
+  compile per method for both (the family's capacity floor), D.S. per sample count, the table and the plots."""
+  from envgen import heldout, scene_io
+  from experiments import benchmark
+  from ptdm_jax import benchmarking
+  problems = [scene_io.Problem(name, scene, np.asarray(start, np.float64), np.asarray(goal, np.float64))
+              for name, (scene, start, goal) in (("easy", EASY), ("enclosed", ENCLOSED))]
+  assert scene_lib.common_capacity([problems[0].scene]) != scene_lib.common_capacity([problems[1].scene])
+  monkeypatch.setattr(heldout, "heldout_problems", lambda family, num, seed: problems[:num])
+  buckets, warm_up = [], benchmarking.warm_up
+  monkeypatch.setattr(benchmarking, "warm_up", lambda *args: buckets.append(warm_up(*args)) or buckets[-1])
+  models = tmp_path / "models"
+  models.mkdir()
+  (models / "cuboids").symlink_to(smoke_run[1])
+  assert benchmark.main(["--families", "cuboids", "--methods", "classical,ptdm,ptdm-pspace", "--num", "2",
+                         "--samples", "5", "--sample-counts", "2,3", "--checkpoints", str(models),
+                         "--out", str(tmp_path)]) == 0
+  result = json.loads((tmp_path / "benchmark_cpu.json").read_text())
+  rows = result["families"]["cuboids"]
+  assert buckets == [1, 1]  # classical, then ptdm: each compiled once for both problems
+  for method in ("classical", "ptdm"):
+    assert rows[method]["success_rate"] == 0.5 and np.isnan(rows[method]["durations"][1]), rows[method]
+  ptdm, classical = rows["ptdm"], rows["classical"]
+  assert ptdm["planning_ratio"] == pytest.approx(ptdm["durations"][0] / classical["durations"][0])
+  assert set(ptdm["diversity"]) == {"2", "3"} and all(0.0 <= v <= 1.0 for v in ptdm["diversity"].values())
+  assert "not a folder" in rows["ptdm-pspace"]["skipped"]
+  assert (tmp_path / "benchmark_cpu_samples.png").stat().st_size > 0
+  assert (tmp_path / "benchmark_cpu_encoders.png").stat().st_size > 0
