@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from envgen import scene_io
 from ptdm_jax import planner as planner_lib
+from ptdm_jax import scene as scene_lib
 
 
 def read_problem_lines(path: str) -> list[tuple[str, scene_io.Problem | None, str | None]]:
@@ -65,13 +66,15 @@ def main(argv: list[str] | None = None) -> int:
   kwargs = {}
   if args.method in planner_lib.LEARNED_METHODS:
     kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts)
+  entries = read_problem_lines(args.problems)
+  # Plans are kept by line position, so repeated ids do not overwrite each other.
+  good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]
+  if good:  # every scene padded to the largest one's slots: one compiled program for the whole file
+    kwargs["min_capacity"] = scene_lib.common_capacity([p.scene for _, p in good])
   try:
     planner = planner_lib.Planner(args.method, fallback=args.fallback, **kwargs)
   except ValueError as err:
     parser.error(str(err))
-  entries = read_problem_lines(args.problems)
-  # Plans are kept by line position, so repeated ids do not overwrite each other.
-  good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]
   plans: list[dict | None] = [None if err is None else {"id": pid, "method": args.method, "success": False,
                                                         "plan_time_ms": 0.0, "error": err}
                               for pid, _, err in entries]
