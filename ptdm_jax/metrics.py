@@ -7,6 +7,7 @@ over the room) whose centres lie inside one of the robot's collision spheres at 
 from __future__ import annotations
 
 import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np

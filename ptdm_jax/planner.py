@@ -289,6 +289,8 @@ class Planner:
       raise ValueError(f"confirm: expected 'exact' or 'mjx', got {confirm!r}")
     if fallback not in FALLBACKS:
       raise ValueError(f"fallback: expected one of {FALLBACKS}, got {fallback!r}")
+    if len(min_capacity) != 3 or min(min_capacity) < 1:
+      raise ValueError(f"min_capacity: expected (boxes, spheres, cylinders) >= 1 each, got {min_capacity}")
     available = jax.local_device_count()
     if devices is not None and not 1 <= devices <= available:
       raise ValueError(f"devices: {devices} is not in 1..{available} (this host's devices)")
@@ -301,8 +303,6 @@ class Planner:
       self.method.replicate(jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
     self.dt = dt
     self.confirm = confirm
-    if len(min_capacity) != 3 or min(min_capacity) < 1:
-      raise ValueError(f"min_capacity: expected (boxes, spheres, cylinders) >= 1 each, got {min_capacity}")
     self.min_capacity = tuple(int(c) for c in min_capacity)
     self._prepare = jax.jit(jax.vmap(prepare))
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
