@@ -71,8 +71,11 @@ def batched_rate(planner, problems, batch: int) -> float:
 
 
 def _source_commit() -> str | None:
-  """The checkout's short commit hash, with '+changes' when the tracked source differs from it; else the
-  PTDM_JAX_COMMIT environment variable (a copy without git, as on the GPU machine), else None."""
+  """The PTDM_JAX_COMMIT environment variable where set (the GPU machine's copy, whose git metadata, if any, can be
+  stale: session 27's recorded the session's first commit); else the checkout's short commit hash, with '+changes'
+  when the tracked source differs from it; else None."""
+  if os.environ.get("PTDM_JAX_COMMIT"):
+    return os.environ["PTDM_JAX_COMMIT"]
   root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
   try:
     run = lambda *args: subprocess.run(["git", "-C", root, *args], capture_output=True, text=True, check=True,
@@ -82,7 +85,7 @@ def _source_commit() -> str | None:
       return run("rev-parse", "--short", "HEAD") + ("+changes" if changed else "")
   except (OSError, subprocess.SubprocessError):
     pass
-  return os.environ.get("PTDM_JAX_COMMIT")
+  return None
 
 
 # Read once, at import: a long benchmark records the code it started with, not a commit made while it ran.

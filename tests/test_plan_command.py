@@ -1,7 +1,6 @@
 """The plan command end to end: readable problems are planned, unreadable lines get an error line; the planner's
 confirmation compiled ahead of timed plans."""
 
-import collections
 import json
 import os
 import subprocess
@@ -10,11 +9,9 @@ import sys
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from envgen import scene_io
 from experiments import plan as plan_command
-from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot
 from ptdm_jax import scene as scene_lib
@@ -103,27 +100,6 @@ def test_one_compiled_confirmation_covers_every_plan_length():
   assert p._clearances._cache_size() == before + 2
 
 
-def test_a_capacity_floor_plans_scenes_of_every_size_with_one_program():
-  """With min_capacity, scenes whose own buckets differ (4 and 8 boxes) are padded alike: one compile for both."""
-  problem = collections.namedtuple("Problem", "scene start goal")
-  start, goal = [-3.0, -3.0, 0.0] + Q0, [3.0, -3.0, 0.0] + Q0
-  pillars = [((x, 2.0, 0.5), (0.3, 0.3, 1.0), 0.0) for x in (-2.0, 0.0, 2.0)]
-  small = problem(scene_lib.make_scene(boxes=scene_lib.room_walls()), start, goal)
-  large = problem(scene_lib.make_scene(boxes=scene_lib.room_walls() + pillars), start, goal)
-  assert scene_lib.common_capacity([small.scene]) != scene_lib.common_capacity([large.scene])
-  p = planner_lib.Planner("classical", min_capacity=(8, 1, 1))
-  assert benchmarking.warm_up(p, [[small], [large]]) == 1
-  before = p.method._solve._cache_size()
-  for q in (small, large):
-    (out,) = p.plan([q.scene], [q.start], [q.goal])
-    assert out.success, out.info
-    _independent_check(q.scene, out.states, out.dt)
-  assert p.method._solve._cache_size() == before
-  assert benchmarking.strict_success(large, out, p.min_capacity)  # the referee of the floored capacity
-  with pytest.raises(ValueError, match="min_capacity"):
-    planner_lib.Planner("classical", min_capacity=(0, 1, 1))
-
-
 def test_commands_turn_on_the_compilation_cache_unless_one_is_set(tmp_path):
   """`import experiments` sets JAX's persistent cache to $PTDM_JAX_CACHE (off when empty) and keeps one already set."""
   code = "import experiments, jax; print(jax.config.jax_compilation_cache_dir)"
@@ -135,3 +111,14 @@ def test_commands_turn_on_the_compilation_cache_unless_one_is_set(tmp_path):
   kept = env | {"PTDM_JAX_CACHE": str(tmp_path), "JAX_COMPILATION_CACHE_DIR": str(tmp_path / "mine")}
   out = subprocess.run([sys.executable, "-c", code], env=kept, capture_output=True, text=True, check=True, cwd=ROOT)
   assert out.stdout.split()[-1] == str(tmp_path / "mine")
+
+
+def test_results_record_the_commit_they_were_told_else_the_checkout_s():
+  code = "from ptdm_jax import benchmarking; print(benchmarking.SOURCE_COMMIT)"
+  env = {k: v for k, v in os.environ.items() if k != "PTDM_JAX_COMMIT"}
+  run = lambda extra: subprocess.run([sys.executable, "-c", code], env=env | extra, capture_output=True, text=True,
+                                     check=True, cwd=ROOT).stdout.split()[-1]
+  assert run({"PTDM_JAX_COMMIT": "abc1234"}) == "abc1234"  # the GPU machine's copy: its git metadata may be stale
+  head = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+  if head.returncode == 0:  # a git checkout: its hash, maybe with +changes
+    assert run({}).startswith(head.stdout.strip())

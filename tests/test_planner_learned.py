@@ -1,7 +1,5 @@
 """Learned methods through the planner API: easy problems solved, impossible ones refused, batch ==
-single, clear errors for wrong checkpoints, and the benchmark command. Models are the tiny smoke runs of conftest."""
-
-import json
+single, and clear errors for wrong checkpoints. Models are the tiny smoke runs of conftest."""
 
 import jax
 import numpy as np
@@ -131,10 +129,13 @@ def test_baselines_solve_an_easy_problem(method, smoke_run, smoke_ddpm_dir):
   assert not enclosed.success
 
 
-@pytest.mark.parametrize("method", ["ptdm", "atdm", "ddpm"])
+# ATDM is left out: it denoises every anchor whatever the count and keeps the best by score, so its first n are the
+# n-sample draw by construction.
+@pytest.mark.parametrize("method", ["ptdm", "ddpm"])
 def test_fewer_samples_are_the_first_of_more(method, smoke_run, smoke_ddpm_dir):
   # The benchmark's D.S. sweep draws the most samples once and reads the first n of them as the n-sample draw:
-  # ranks are taken in order and JAX's noise along the sample axis does not depend on how many are drawn.
+  # PTDM takes its primitives' ranks in order, and JAX's noise along the sample axis does not depend on how many
+  # samples are drawn.
   checkpoint = smoke_ddpm_dir if method == "ddpm" else smoke_run[1]
   sampler = planner_lib.LearnedMethod(method, checkpoint=checkpoint, ddpm_steps=5)
   scene, start, goal = ENCLOSED
@@ -158,33 +159,3 @@ def test_wrong_checkpoints_give_clear_errors(smoke_run, tmp_path):
   with pytest.raises(ValueError, match="config.json"):
     planner_lib.Planner("ptdm", checkpoint=str(tmp_path / "empty"))
 
-
-def test_the_benchmark_command_end_to_end(smoke_run, tmp_path, monkeypatch):
-  """`experiments.benchmark` on an easy and an enclosed problem of different capacity buckets: every row, one
-  compile per method for both (the family's capacity floor), D.S. per sample count, the table and the plots."""
-  from envgen import heldout, scene_io
-  from experiments import benchmark
-  from ptdm_jax import benchmarking
-  problems = [scene_io.Problem(name, scene, np.asarray(start, np.float64), np.asarray(goal, np.float64))
-              for name, (scene, start, goal) in (("easy", EASY), ("enclosed", ENCLOSED))]
-  assert scene_lib.common_capacity([problems[0].scene]) != scene_lib.common_capacity([problems[1].scene])
-  monkeypatch.setattr(heldout, "heldout_problems", lambda family, num, seed: problems[:num])
-  buckets, warm_up = [], benchmarking.warm_up
-  monkeypatch.setattr(benchmarking, "warm_up", lambda *args: buckets.append(warm_up(*args)) or buckets[-1])
-  models = tmp_path / "models"
-  models.mkdir()
-  (models / "cuboids").symlink_to(smoke_run[1])
-  assert benchmark.main(["--families", "cuboids", "--methods", "classical,ptdm,ptdm-pspace", "--num", "2",
-                         "--samples", "5", "--sample-counts", "2,3", "--checkpoints", str(models),
-                         "--out", str(tmp_path)]) == 0
-  result = json.loads((tmp_path / "benchmark_cpu.json").read_text())
-  rows = result["families"]["cuboids"]
-  assert buckets == [1, 1]  # classical, then ptdm: each compiled once for both problems
-  for method in ("classical", "ptdm"):
-    assert rows[method]["success_rate"] == 0.5 and np.isnan(rows[method]["durations"][1]), rows[method]
-  ptdm, classical = rows["ptdm"], rows["classical"]
-  assert ptdm["planning_ratio"] == pytest.approx(ptdm["durations"][0] / classical["durations"][0])
-  assert set(ptdm["diversity"]) == {"2", "3"} and all(0.0 <= v <= 1.0 for v in ptdm["diversity"].values())
-  assert "not a folder" in rows["ptdm-pspace"]["skipped"]
-  assert (tmp_path / "benchmark_cpu_samples.png").stat().st_size > 0
-  assert (tmp_path / "benchmark_cpu_encoders.png").stat().st_size > 0

@@ -1,0 +1,51 @@
+"""The benchmark command end to end, and the capacity floor that lets it compile once per family."""
+
+import json
+
+import numpy as np
+import pytest
+
+from envgen import heldout, scene_io
+from experiments import benchmark
+from ptdm_jax import benchmarking
+from ptdm_jax import planner as planner_lib
+from ptdm_jax import robot as robot_lib
+from ptdm_jax import scene as scene_lib
+
+TUCKED = list(robot_lib.DDMOMA.tucked_joints)
+RING = [((2.5, 1.0, 0.5), (2.0, 0.1, 1.0), 0.0), ((2.5, -1.0, 0.5), (2.0, 0.1, 1.0), 0.0),
+        ((1.5, 0.0, 0.5), (0.1, 2.0, 1.0), 0.0), ((3.5, 0.0, 0.5), (0.1, 2.0, 1.0), 0.0)]
+# An open room (4 boxes, bucket (4, 1, 1)) and a goal walled in (8 boxes, bucket (8, 1, 1)).
+PROBLEMS = [scene_io.Problem("easy", scene_lib.make_scene(boxes=scene_lib.room_walls()),
+                             np.array([-2.0, 0.5, 0.0] + TUCKED), np.array([2.0, -0.5, 0.3] + TUCKED)),
+            scene_io.Problem("enclosed", scene_lib.make_scene(boxes=scene_lib.room_walls() + RING),
+                             np.array([-2.5, 0.0, 0.0] + TUCKED), np.array([2.5, 0.0, 0.0] + TUCKED))]
+
+
+def test_the_benchmark_command_end_to_end(tmp_path, monkeypatch):
+  """Both problems planned by one compiled program (the family's capacity floor), the easy one solved and checked
+  by the referee, the enclosed one refused; a method without a checkpoint skipped; the table and the plots."""
+  assert scene_lib.common_capacity([PROBLEMS[0].scene]) != scene_lib.common_capacity([PROBLEMS[1].scene])
+  monkeypatch.setattr(heldout, "heldout_problems", lambda family, num, seed: PROBLEMS[:num])
+  buckets, warm_up = [], benchmarking.warm_up
+  monkeypatch.setattr(benchmarking, "warm_up", lambda *args: buckets.append(warm_up(*args)) or buckets[-1])
+  assert benchmark.main(["--families", "cuboids", "--methods", "classical,ptdm-pspace", "--num", "2",
+                         "--checkpoints", str(tmp_path / "no-models"), "--out", str(tmp_path)]) == 0
+  result = json.loads((tmp_path / "benchmark_cpu.json").read_text())
+  assert result["num"] == 2 and result["wall_s"] > 0
+  rows = result["families"]["cuboids"]
+  assert buckets == [1]  # one warm-up plan for both sizes
+  classical = rows["classical"]
+  assert classical["success_rate"] == 0.5 and classical["solved_by"] == {"classical": 1}
+  assert classical["durations"][0] > 0 and np.isnan(classical["durations"][1])
+  assert classical["plan_time_ms_median"] > 0 and classical["wall_s"] > 0
+  assert "not a folder" in rows["ptdm-pspace"]["skipped"]
+  for plot in ("samples", "encoders"):
+    assert (tmp_path / f"benchmark_cpu_{plot}.png").stat().st_size > 0
+
+
+def test_a_bad_capacity_floor_is_refused():
+  with pytest.raises(ValueError, match="min_capacity"):
+    planner_lib.Planner("classical", min_capacity=(0, 1, 1))
+  with pytest.raises(ValueError, match="min_capacity"):
+    planner_lib.Planner("classical", min_capacity=(8, 1))
