@@ -23,6 +23,10 @@ jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 # The test files that use the session's smoke models: one worker runs them all, so the models are trained once.
 SMOKE_MODEL_USERS = ("test_learned", "test_planner_learned")
+# pytest-xdist hands out groups with the most tests first, so a file of one long test runs last and leaves the other
+# worker idle meanwhile: the 4-device check (~220 s cold) and the notebook (~145 s) ran at the end of session 27's
+# cold run, while the other worker had finished. They join the optimiser's large group, handed out early.
+JOINED = {"test_scaleout": "test_trajopt", "test_notebook": "test_trajopt"}
 
 
 def pytest_configure(config):
@@ -32,10 +36,10 @@ def pytest_configure(config):
 
 def pytest_collection_modifyitems(items):
   """Under pytest-xdist's `--dist loadgroup` (the README's test command), a file's tests run in one worker, so
-  its module fixtures are built once."""
+  its module fixtures are built once (the files of a shared group run there together)."""
   for item in items:
     name = item.path.stem
-    item.add_marker(pytest.mark.xdist_group("smoke_models" if name in SMOKE_MODEL_USERS else name))
+    item.add_marker(pytest.mark.xdist_group("smoke_models" if name in SMOKE_MODEL_USERS else JOINED.get(name, name)))
 
 
 @pytest.fixture(scope="session")
