@@ -11,6 +11,8 @@
 #               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
 #               brought back as assets/checkpoints/<that name>
 #   benchmark   experiments.benchmark (BENCH_ARGS) on the models in /tmp/models
+#   profile     where a PTDM query's time goes (network + optimiser, extraction, confirmation), shipped Cuboids model,
+#               PROFILE_NUM problems per family, into results/tp_profile_gpu.json (session 27's H100: 101 ms a query)
 # The machine's copy has no .git: put PTDM_JAX_COMMIT=<short hash> before the command so results record their commit.
 # Run `data train` in one call: the machine can be taken back between calls (session 8), and /tmp with it.
 # Keep DATA_SECONDS + TRAIN_SECONDS near 350: each job may run 200-300 s past its box (compiles, evaluation),
@@ -113,6 +115,8 @@ for step in "$@"; do
              run 120 python3 -c "from ptdm_jax import checkpoint; checkpoint.export_model('/tmp/run_$name', '/tmp/models/$name')" \
                && mkdir -p assets/checkpoints && cp -r "/tmp/models/$name" assets/checkpoints/
            done ;;
+    profile) run "${PROFILE_TIMEOUT:-240}" bash -c "python3 results/tp_profile_s25/profile_tp.py --families $families \
+               --num ${PROFILE_NUM:-8} > results/tp_profile_gpu.json" ;;
     benchmark) run "${BENCH_TIMEOUT:-400}" python3 -m experiments.benchmark --checkpoints /tmp/models ${BENCH_ARGS:-} ;;
   esac
   pack
