@@ -115,8 +115,9 @@ for step in "$@"; do
              run 120 python3 -c "from ptdm_jax import checkpoint; checkpoint.export_model('/tmp/run_$name', '/tmp/models/$name')" \
                && mkdir -p assets/checkpoints && cp -r "/tmp/models/$name" assets/checkpoints/
            done ;;
+    # (MuJoCo prints its warp notice to stdout, which is the JSON here)
     profile) run "${PROFILE_TIMEOUT:-240}" bash -c "python3 results/tp_profile_s25/profile_tp.py --families $families \
-               --num ${PROFILE_NUM:-8} > results/tp_profile_gpu.json" ;;
+               --num ${PROFILE_NUM:-8} | grep -v -i warp > results/tp_profile_gpu.json" ;;
     benchmark) run "${BENCH_TIMEOUT:-400}" python3 -m experiments.benchmark --checkpoints /tmp/models ${BENCH_ARGS:-} ;;
   esac
   pack
