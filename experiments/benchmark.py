@@ -37,7 +37,7 @@ ALL_METHODS = (*planner_lib.LEARNED_METHODS, *(m for m in planner_lib.METHODS if
 WITH_FALLBACK = tuple(f"{m}+classical" for m in planner_lib.LEARNED_METHODS)
 
 
-def make_planner(spec: str, family: str, args, min_capacity=(1, 1, 1)) -> planner_lib.Planner:
+def make_planner(spec: str, family: str, args, min_capacity: tuple[int, int, int]) -> planner_lib.Planner:
   method, _, fallback = spec.partition("+")
   kwargs = {"min_capacity": min_capacity} | ({"fallback": fallback} if fallback else {})
   if method in planner_lib.LEARNED_METHODS:
@@ -53,9 +53,6 @@ def plan_all(planner, problems, desc: str) -> list:
           for p in tqdm(problems, desc=desc, unit="plan", file=sys.stderr, leave=False)]
 
 
-_prepare_batch = jax.jit(jax.vmap(planner_lib.prepare))  # compiled once per family, shared by the learned methods
-
-
 def diversity(method: planner_lib.LearnedMethod, problems, counts) -> dict:
   """Mean D.S. of the raw network paths per sample count. The first n of one draw of the most samples are the
   n-sample draw itself (tests/test_planner_learned.py), so the network compiles once, not once per count."""
@@ -63,8 +60,8 @@ def diversity(method: planner_lib.LearnedMethod, problems, counts) -> dict:
     return {}
   scenes = [p.scene for p in problems]
   batch = scene_lib.pad_and_stack(scenes)
-  prepared = _prepare_batch(batch, np.stack([p.start for p in problems]).astype(np.float32),
-                            np.stack([p.goal for p in problems]).astype(np.float32))
+  prepared = planner_lib.prepare_batch(batch, np.stack([p.start for p in problems]).astype(np.float32),
+                                       np.stack([p.goal for p in problems]).astype(np.float32))
   paths = method.sample_paths(prepared, max(counts))
   per_problem = [metrics.diversity_scores(paths[i], scenes[i], counts) for i in range(len(problems))]
   return {n: float(np.mean([scores[n] for scores in per_problem])) for n in counts}

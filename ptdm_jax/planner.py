@@ -73,6 +73,10 @@ def prepare(scene: scene_lib.Scene, start: jax.Array, goal: jax.Array) -> trajop
   return trajopt.PlanningProblem(start, goal, scene, sdf_lib.build_sdf_grid(scene), sdf_lib.build_base_grid(scene))
 
 
+# Shared by every planner (and the benchmark's D.S. sweep): compiled once per batch shape, not once per planner.
+prepare_batch = jax.jit(jax.vmap(prepare))
+
+
 def vmap_unless_single(f: Callable, in_axes: tuple) -> Callable:
   """`jax.vmap(f, in_axes)` (each axis 0 or None), except that a batch of one calls f itself and adds the axis
   back: a single query (as T.P. is timed) then keeps real `lax.cond` branches (under vmap they become selects
@@ -304,7 +308,6 @@ class Planner:
     self.dt = dt
     self.confirm = confirm
     self.min_capacity = tuple(int(c) for c in min_capacity)
-    self._prepare = jax.jit(jax.vmap(prepare))
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
     self._clearances = jax.jit(clearance.path_clearances)
     # A classical fallback re-plans a batch's failures in one batch. The OMPL one re-plans them on the host, one at
@@ -368,7 +371,7 @@ class Planner:
     if devices > 1:  # padded to a multiple of the devices with copies of the last problem
       repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], -n % devices, 0)])
       inputs = jax.device_put(jax.tree.map(repeat_last, inputs), self._split)
-    problems = jax.block_until_ready(self._prepare(*inputs))
+    problems = jax.block_until_ready(prepare_batch(*inputs))
 
     if isinstance(self.method, OmplMethod):
       return [self._plan_ompl(jax.tree.map(lambda x: x[i], problems), scene_lib.index_scene(batch, i), ids[i])

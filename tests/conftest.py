@@ -21,12 +21,12 @@ jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
-# The test files that use the session's smoke models: one worker runs them all, so the models are trained once.
-SMOKE_MODEL_USERS = ("test_learned", "test_planner_learned")
-# pytest-xdist hands out groups with the most tests first, so a file of one long test runs last and leaves the other
-# worker idle meanwhile: the 4-device check (~220 s cold) and the notebook (~145 s) ran at the end of session 27's
-# cold run, while the other worker had finished. They join the optimiser's large group, handed out early.
-JOINED = {"test_scaleout": "test_trajopt", "test_notebook": "test_trajopt"}
+# Files whose tests share one xdist group, and so one worker:
+# - the two that use the session's smoke models, so that the models are trained once;
+# - the 4-device check (~220 s cold) and the notebook (~145 s) join the optimiser's large group. xdist hands out the
+#   groups with the most tests first, so a file of one long test ran last while the other worker idled (session 27).
+GROUPS = {"test_learned": "smoke_models", "test_planner_learned": "smoke_models",
+          "test_scaleout": "test_trajopt", "test_notebook": "test_trajopt"}
 
 
 def pytest_configure(config):
@@ -39,7 +39,7 @@ def pytest_collection_modifyitems(items):
   its module fixtures are built once (the files of a shared group run there together)."""
   for item in items:
     name = item.path.stem
-    item.add_marker(pytest.mark.xdist_group("smoke_models" if name in SMOKE_MODEL_USERS else JOINED.get(name, name)))
+    item.add_marker(pytest.mark.xdist_group(GROUPS.get(name, name)))
 
 
 @pytest.fixture(scope="session")

@@ -21,7 +21,7 @@ def profile(family: str, num: int, repeats: int) -> dict:
   method, rows = planner.method, []
   for p in heldout.heldout_problems(family, num):
     batch = scene_lib.pad_and_stack([p.scene])
-    problems = jax.block_until_ready(planner._prepare(batch, p.start[None].astype(np.float32),
+    problems = jax.block_until_ready(planner_lib.prepare_batch(batch, p.start[None].astype(np.float32),
                                                       p.goal[None].astype(np.float32)))
     parts = []
     for _ in range(repeats + 1):  # the first compiles (per capacity bucket) and is dropped
