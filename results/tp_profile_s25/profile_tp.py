@@ -1,5 +1,6 @@
-"""Where a single query's planning time goes, per family: network + optimiser (`method.solve`), the best
-trajectory's extraction, and the exact confirmation; with iterations and scene capacity. CPU, batch 1.
+"""Where a single query's planning time goes, per family: the network with the seeds made from its samples
+(`seed_ms`), the optimiser (`optimize_ms`; their sum is `method.solve`), the best trajectory's extraction, and the
+exact confirmation; with iterations and scene capacity. Batch 1.
 
   python results/tp_profile_s25/profile_tp.py --num 20 > results/tp_profile_s25/profile.json
 """
@@ -10,6 +11,7 @@ import sys
 import time
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from envgen import heldout
@@ -25,24 +27,28 @@ def profile(family: str, num: int, repeats: int) -> dict:
                                                       p.goal[None].astype(np.float32)))
     parts = []
     for _ in range(repeats + 1):  # the first compiles (per capacity bucket) and is dropped
-      t0 = time.perf_counter()
-      result, candidates = method.solve(problems, 0)
-      jax.block_until_ready(result)
+      t0 = time.perf_counter()  # what method.solve(problems, 0) does, in its two parts
+      params, candidates = jax.block_until_ready(method._seed(method.model, problems, method.key, jnp.int32(0)))
       t1 = time.perf_counter()
-      traj = jax.tree.map(lambda x: x[0], jax.device_get(planner._best(result, candidates, problems)))
+      result = jax.block_until_ready(planner_lib._optimize_candidates(problems, params, candidates, method.config))
       t2 = time.perf_counter()
-      _, verdict, _ = planner._confirm(scene_lib.index_scene(batch, 0), traj, bool(result.success[0]))
+      traj = jax.tree.map(lambda x: x[0], jax.device_get(planner._best(result, candidates, problems)))
       t3 = time.perf_counter()
-      parts.append((t1 - t0, t2 - t1, t3 - t2))
-    solve, best, confirm = (1e3 * float(np.median(c)) for c in zip(*parts[1:]))
+      _, verdict, _ = planner._confirm(scene_lib.index_scene(batch, 0), traj, bool(result.success[0]))
+      t4 = time.perf_counter()
+      parts.append((t1 - t0, t2 - t1, t3 - t2, t4 - t3))
+    seed, optimize, best, confirm = (1e3 * float(np.median(c)) for c in zip(*parts[1:]))
     rows.append({"id": p.id, "capacity": list(scene_lib.capacity_bucket(p.scene.counts())),
                  "primitives": [int(c) for c in p.scene.counts()], "iterations": int(result.iterations[0]),
-                 "success": bool(verdict), "solve_ms": solve, "best_ms": best, "confirm_ms": confirm})
+                 "success": bool(verdict), "seed_ms": seed, "optimize_ms": optimize,
+                 "optimize_us_per_iteration": 1e3 * optimize / max(int(result.iterations[0]), 1),
+                 "best_ms": best, "confirm_ms": confirm})
     print(family, rows[-1], file=sys.stderr)
   ok = [r for r in rows if r["success"]]
   med = lambda k, rs: float(np.median([r[k] for r in rs]))
   return {"problems": rows, "solved": len(ok),
-          "median_of_solved": {k: med(k, ok) for k in ("solve_ms", "best_ms", "confirm_ms", "iterations")}}
+          "median_of_solved": {k: med(k, ok) for k in ("seed_ms", "optimize_ms", "optimize_us_per_iteration", "best_ms",
+                                                            "confirm_ms", "iterations")}}
 
 
 def main():
