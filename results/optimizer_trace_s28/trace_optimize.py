@@ -1,8 +1,10 @@
 """Where the optimiser's time goes on a GPU, at batch 1: one PTDM query's `optimize` call traced with the JAX
 profiler, its device kernels counted and summed (by kernel and by the source name stack XLA records), and the
-cost's value-and-gradient alone timed in a loop of known length.
+cost's value-and-gradient alone timed in a loop of known length; the compiled (optimised) HLO of `optimize` is
+written beside them, so that the trace's kernel names (its `hlo_op`) can be read back to the source lines.
 
-  python results/optimizer_trace_s28/trace_optimize.py --out DIR   # DIR/summary.json (+ the perfetto trace)
+  python results/optimizer_trace_s28/trace_optimize.py --out DIR
+  # DIR/summary.json, DIR/optimize_hlo.txt.gz, DIR/trace/ (the perfetto trace under plugins/profile/)
 """
 
 import argparse
@@ -68,6 +70,10 @@ def main():
   optimize = lambda: jax.block_until_ready(planner_lib._optimize_candidates(problems, params, candidates,
                                                                             method.config))
   result = optimize()  # compiles
+  os.makedirs(args.out, exist_ok=True)
+  compiled = planner_lib._optimize_candidates.lower(problems, params, candidates, method.config).compile()
+  with gzip.open(os.path.join(args.out, "optimize_hlo.txt.gz"), "wt") as f:
+    f.write(compiled.as_text())
   times = []
   for _ in range(args.repeats):
     t0 = time.perf_counter()
