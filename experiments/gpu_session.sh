@@ -10,6 +10,8 @@
 #   train       the TRAIN_CONFIGS models at once (default: one PTDM per family), each time-boxed to
 #               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
 #               brought back as assets/checkpoints/<that name>
+#   trace       one PTDM query's optimiser traced (kernels by name, the compiled HLO to read them back), shipped
+#               Cuboids model, into results/optimizer_trace_gpu/ (session 28's H100: 84 kernels, 271 us an iteration)
 #   benchmark   experiments.benchmark (BENCH_ARGS) on the models in /tmp/models
 #   profile     where a PTDM query's time goes (network + optimiser, extraction, confirmation), shipped Cuboids model,
 #               PROFILE_NUM problems per family, into results/tp_profile_gpu.json (session 27's H100: 101 ms a query)
@@ -118,6 +120,9 @@ for step in "$@"; do
     # (MuJoCo prints its warp notice to stdout, which is the JSON here)
     profile) run "${PROFILE_TIMEOUT:-240}" bash -c "python3 results/tp_profile_s25/profile_tp.py --families $families \
                --num ${PROFILE_NUM:-8} | grep -v -i warp > results/tp_profile_gpu.json" ;;
+    trace) run "${TRACE_TIMEOUT:-240}" python3 results/optimizer_trace_s28/trace_optimize.py --out /tmp/trace \
+             && mkdir -p results/optimizer_trace_gpu && cp /tmp/trace/summary.json /tmp/trace/optimize_hlo.txt.gz \
+             /tmp/trace/trace/plugins/profile/*/perfetto_trace.json.gz results/optimizer_trace_gpu/ ;;
     benchmark) run "${BENCH_TIMEOUT:-400}" python3 -m experiments.benchmark --checkpoints /tmp/models ${BENCH_ARGS:-} ;;
   esac
   pack
