@@ -48,7 +48,7 @@ def _clearances(scene: scene_lib.Scene, states: jax.Array, centres: jax.Array, b
   """`Clearances` (each (M,)) of states (M, 10) with sphere centres (M, 12, 3) and their planar base distances
   (M,) and sphere-centre scene distances (M, 12)."""
   radii = robot_lib.sphere_radii(robot)
-  gaps, chassis = jax.vmap(robot_lib.self_clearances_of, (0, 0, None))(centres, states, robot)
+  gaps, chassis = robot_lib.self_clearances_of(centres, states, robot)
   to_faces = jnp.concatenate([centres - scene.bounds_min, scene.bounds_max - centres], axis=-1)  # (M, 12, 6)
   return Clearances(base_distance - robot.base_radius, jnp.min(arm_distance - radii, axis=-1), jnp.min(gaps, -1),
                     jnp.min(chassis, -1), jnp.min(to_faces - radii[:, None], axis=(-2, -1)))
@@ -117,7 +117,7 @@ def path_state_clearances(scene: scene_lib.Scene, states: jax.Array, chunk: int 
                           robot: robot_lib.RobotSpec = robot_lib.DDMOMA) -> Clearances:
   """`state_clearances` (each (M,)) of states (M, 10) along a path, the scene's part by `path_scene_distances`:
   exact wherever negative (unless more than `NEAREST_BOXES` boxes crowd one chunk), a lower bound elsewhere."""
-  centres = jax.vmap(robot_lib.sphere_centres, (0, None))(states, robot)  # (M, 12, 3)
+  centres = robot_lib.sphere_centres(states, robot)  # (M, 12, 3)
   base, arm = path_scene_distances(scene, states, centres, min(chunk, states.shape[0]), robot)
   return _clearances(scene, states, centres, base, arm, robot)
 

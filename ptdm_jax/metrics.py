@@ -28,7 +28,7 @@ def swept_voxels(path: jax.Array, bounds_min: jax.Array, shape: tuple[int, int, 
   radii = robot_lib.sphere_radii(robot)
   reach = int(np.ceil(float(np.max(np.asarray(robot.sphere_radius))) / resolution)) + 1
   offsets = jnp.stack(jnp.meshgrid(*[jnp.arange(-reach, reach + 1)] * 3, indexing="ij"), -1).reshape(-1, 3)
-  centres = jax.vmap(robot_lib.sphere_centres, (0, None))(path, robot).reshape(-1, 3)  # (M*12, 3)
+  centres = robot_lib.sphere_centres(path, robot).reshape(-1, 3)  # (M*12, 3)
   sphere_radius = jnp.tile(radii, path.shape[0])
   home = jnp.floor((centres - bounds_min) / resolution).astype(jnp.int32)
   cells = home[:, None] + offsets[None]  # (M*12, stencil, 3)

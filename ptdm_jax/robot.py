@@ -108,53 +108,62 @@ DDMOMA = RobotSpec()
 
 
 class ArmPoints(NamedTuple):
-  """World-frame points of one state's forward kinematics (metres)."""
+  """World-frame points of forward kinematics (metres); leading axes are those of the states."""
 
-  sphere_centres: jax.Array  # (12, 3)
-  joint_positions: jax.Array  # (7, 3): joint i's origin, i = 1..7
-  mount_position: jax.Array  # (3,)
+  sphere_centres: jax.Array  # (..., 12, 3)
+  joint_positions: jax.Array  # (..., 7, 3): joint i's origin, i = 1..7
+  mount_position: jax.Array  # (..., 3)
 
 
-def _turn(columns: tuple[jax.Array, jax.Array, jax.Array], axis: str, angle: jax.Array):
-  """The columns of `R @ R_axis(angle)` from those of R (a rotation about local z or y mixes two columns).
+# Forward kinematics keeps each 3-vector as a tuple of its components, each of the states' batch shape, so the
+# whole chain is elementwise over the batch: on GPU, batched 3x3 dots ran as separate small-matrix kernels (FK
+# several times slower than its arithmetic), and on CPU a vmapped chain of stacked 3-vectors took 1.6x as long
+# as this with its gradient (session 28).
+Vector = tuple[jax.Array, jax.Array, jax.Array]
 
-  Written column-wise rather than as 3x3 products so that the whole chain stays elementwise: on GPU,
-  batched 3x3 dots run as separate small-matrix kernels, which made FK several times slower than the
-  arithmetic it needs.
-  """
+
+def _axpy(a: Vector, b: Vector, k) -> Vector:
+  """a + k b."""
+  return tuple(ai + k * bi for ai, bi in zip(a, b))
+
+
+def _turn(columns: tuple[Vector, Vector, Vector], axis: str, angle: jax.Array) -> tuple[Vector, Vector, Vector]:
+  """The columns of `R @ R_axis(angle)` from those of R (a rotation about local z or y mixes two columns)."""
   c, s = jnp.cos(angle), jnp.sin(angle)
   x, y, z = columns
+  mix = lambda a, b, ka, kb: tuple(ka * ai + kb * bi for ai, bi in zip(a, b))
   if axis == "z":
-    return (c * x + s * y, c * y - s * x, z)
+    return (mix(x, y, c, s), mix(y, x, c, -s), z)
   if axis == "y":
-    return (c * x - s * z, y, s * x + c * z)
+    return (mix(x, z, c, -s), y, mix(x, z, s, c))
   raise ValueError(f"joint axis: expected 'z' or 'y', got {axis!r}")
 
 
 def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints:
-  """Collision-sphere centres, joint origins and mount position of one state `[x, y, theta, q1..q7]`."""
-  x, y, theta, q = state[0], state[1], state[2], state[3:]
+  """Collision-sphere centres, joint origins and mount position of states `[x, y, theta, q1..q7]` (..., 10)."""
+  x, y, theta, q = state[..., 0], state[..., 1], state[..., 2], state[..., 3:]
   c, s = jnp.cos(theta), jnp.sin(theta)
   zero, one = jnp.zeros_like(x), jnp.ones_like(x)
   mx, my, mz = robot.mount_offset
-  mount_position = jnp.stack([x + c * mx - s * my, y + s * mx + c * my, zero + (robot.chassis_size[2] + mz)])
+  mount_position = (x + c * mx - s * my, y + s * mx + c * my, zero + (robot.chassis_size[2] + mz))
   cy, sy = jnp.cos(theta + robot.mount_yaw), jnp.sin(theta + robot.mount_yaw)
-  columns = (jnp.stack([cy, sy, zero]), jnp.stack([-sy, cy, zero]), jnp.stack([zero, zero, one]))
+  columns = ((cy, sy, zero), (-sy, cy, zero), (zero, zero, one))
   position = mount_position
   segment_starts, segment_axes = [], []
   for i, length in enumerate(robot.segment_lengths):
     segment_starts.append(position)
     segment_axes.append(columns[2])
-    position = position + columns[2] * length
+    position = _axpy(position, columns[2], length)
     if i < NUM_JOINTS:
-      columns = _turn(columns, robot.joint_axes[i], q[i])
-  sphere_centres = jnp.stack([segment_starts[k] + segment_axes[k] * offset
-                              for k, offset in zip(robot.sphere_segment, robot.sphere_offset)])
-  return ArmPoints(sphere_centres, jnp.stack(segment_starts[1:NUM_JOINTS + 1]), mount_position)
+      columns = _turn(columns, robot.joint_axes[i], q[..., i])
+  stack = lambda vectors: jnp.stack([jnp.stack(v, -1) for v in vectors], -2)
+  sphere_centres = stack([_axpy(segment_starts[k], segment_axes[k], offset)
+                          for k, offset in zip(robot.sphere_segment, robot.sphere_offset)])
+  return ArmPoints(sphere_centres, stack(segment_starts[1:NUM_JOINTS + 1]), jnp.stack(mount_position, -1))
 
 
 def sphere_centres(state: jax.Array, robot: RobotSpec = DDMOMA) -> jax.Array:
-  """(12, 3) world-frame collision-sphere centres of one state."""
+  """(..., 12, 3) world-frame collision-sphere centres of states (..., 10)."""
   return forward_kinematics(state, robot).sphere_centres
 
 
@@ -170,17 +179,20 @@ def self_clearances(state: jax.Array, robot: RobotSpec = DDMOMA) -> tuple[jax.Ar
 
 def self_clearances_of(centres: jax.Array, state: jax.Array, robot: RobotSpec = DDMOMA
                        ) -> tuple[jax.Array, jax.Array]:
-  """`self_clearances` from the state's (12, 3) sphere centres, for callers that have them already."""
+  """`self_clearances` from the state's (12, 3) sphere centres, for callers that have them already; leading axes
+  of `centres` (..., 12, 3) and `state` (..., 10) are batch axes, to be given whole rather than vmapped."""
   radii = sphere_radii(robot)
   pairs = robot.self_collision_pairs
   # Pair differences as one (P, 12) @ (12, 3) product: its gradient is a product too, where gathers
-  # backpropagate as scatters (2x slower for this term on CPU).
+  # backpropagate as scatters (2x slower for this term on CPU). Written over the batch axes with the pairs
+  # after them: a vmapped product put the pairs first, and its norms ran 2x slower (CPU, session 28).
   one_hot = np.eye(radii.shape[0], dtype=np.float32)
   difference = jnp.asarray(one_hot[pairs[:, 0]] - one_hot[pairs[:, 1]], centres.dtype)  # (P, 12)
-  gaps = geometry.safe_norm(difference @ centres) - radii[pairs[:, 0]] - radii[pairs[:, 1]]
+  gaps = (geometry.safe_norm(jnp.einsum("pj,...jd->...pd", difference, centres))
+          - radii[pairs[:, 0]] - radii[pairs[:, 1]])
   first = robot.first_chassis_checked_sphere
-  above = centres[first:, 2] - radii[first:] - (robot.base_height + robot.chassis_margin)
-  radial = geometry.safe_norm(centres[first:, :2] - state[None, :2]) - robot.base_radius - radii[first:]
+  above = centres[..., first:, 2] - radii[first:] - (robot.base_height + robot.chassis_margin)
+  radial = geometry.safe_norm(centres[..., first:, :2] - state[..., None, :2]) - robot.base_radius - radii[first:]
   return gaps, jnp.maximum(above, radial)
 
 

@@ -6,6 +6,8 @@ trilinear (bilinear in 2-D) with clamping at the border, and differentiable in t
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -122,6 +124,39 @@ def passage_grid(base_grid: SdfGrid, scene: scene_lib.Scene, robot: robot_lib.Ro
   return base_grid.replace(values=jnp.minimum(base_grid.values, column + robot.base_radius - robot.column_reach))
 
 
+def _lerp_all(corners: jax.Array, frac: jax.Array) -> jax.Array:
+  """Multilinear interpolation of (2,) * d corner values, axis j of `corners` being the offset along axis d - 1 - j
+  (the highest axis first), at fractions `frac` (d,)."""
+  for k in reversed(range(frac.shape[0])):
+    corners = corners[0] + frac[k] * (corners[1] - corners[0])
+  return corners
+
+
+@jax.custom_jvp
+def _multilinear(corners: jax.Array, frac: jax.Array) -> jax.Array:
+  return _lerp_all(corners, frac)
+
+
+# The gradient in the fractions comes with the value, from the same corners (the difference across each axis,
+# interpolated along the others): one pass instead of the nested lerps' transpose. The optimiser reads
+# this in every iteration (results/optimizer_trace_s28/).
+@functools.partial(_multilinear.defjvp, symbolic_zeros=True)
+def _multilinear_jvp(primals, tangents):
+  corners, frac = primals
+  corners_dot, frac_dot = tangents
+  dims = frac.shape[0]
+  value = _lerp_all(corners, frac)
+  slope = jnp.stack([_lerp_all(corners[(slice(None),) * (dims - 1 - k) + (1,)]
+                               - corners[(slice(None),) * (dims - 1 - k) + (0,)], jnp.delete(frac, k))
+                     for k in range(dims)])
+  tangent = jnp.zeros_like(value)
+  if not isinstance(frac_dot, jax.custom_derivatives.SymbolicZero):
+    tangent = tangent + jnp.dot(slope, frac_dot)
+  if not isinstance(corners_dot, jax.custom_derivatives.SymbolicZero):
+    tangent = tangent + _lerp_all(corners_dot, frac)
+  return value, tangent
+
+
 def lookup(grid: SdfGrid, point: jax.Array) -> jax.Array:
   """Multilinear interpolation of the grid at one point (3-D or 2-D, matching the grid); clamped at the border."""
   dims = grid.values.ndim
@@ -133,12 +168,7 @@ def lookup(grid: SdfGrid, point: jax.Array) -> jax.Array:
   # One gather of all corners through flat indices.
   strides = jnp.asarray(np.cumprod((1,) + grid.values.shape[:0:-1])[::-1].copy(), jnp.int32)
   values = grid.values.reshape(-1)[jnp.sum((lower + corners) * strides, axis=-1)]
-  # Nested lerps, the highest axis first (it splits the corners into halves): the same value as the weighted
-  # sum of corners, with a gradient 3x cheaper than that of the weights' products (CPU, session 14).
-  for k in reversed(range(dims)):
-    half = values.shape[0] // 2
-    values = values[:half] + frac[k] * (values[half:] - values[:half])
-  return values[0]
+  return _multilinear(values.reshape((2,) * dims), frac)
 
 
 def lookup_many(grid: SdfGrid, points: jax.Array) -> jax.Array:

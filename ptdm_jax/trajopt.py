@@ -176,8 +176,8 @@ def motion_violations(samples: traj_lib.Samples, self_margin: float,
   joint_speed = _smooth_abs(samples.vel[:, 2:]) / robot.max_joint_speed - 1.0
   joint_accel = _smooth_abs(samples.acc[:, 2:]) / robot.max_joint_accel - 1.0
   joint_limits = jnp.abs(samples.states[:, 3:]) / jnp.asarray(robot.joint_limits) - 1.0
-  centres = jax.vmap(robot_lib.sphere_centres, (0, None))(samples.states, robot)  # (K, 12, 3)
-  gaps, chassis = jax.vmap(robot_lib.self_clearances_of, (0, 0, None))(centres, samples.states, robot)
+  centres = robot_lib.sphere_centres(samples.states, robot)  # (K, 12, 3)
+  gaps, chassis = robot_lib.self_clearances_of(centres, samples.states, robot)
   self_collision = self_margin - jnp.concatenate([gaps, chassis], axis=1)
   return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, None, None,
                     self_collision), centres

@@ -117,3 +117,17 @@ def test_fixed_column_is_what_no_joint_moves():
   assert np.max(centres[:, fixed, 2] + radii[fixed]) == pytest.approx(spec.column_top, abs=1e-6)
   reach = np.linalg.norm(centres[:, fixed, :2], axis=-1) + radii[fixed]
   assert reach.max() <= spec.column_reach + 1e-6 and reach.max() > spec.column_reach - 0.01
+
+
+def test_fk_and_self_clearances_take_batch_axes_whole():
+  """Leading axes of the states are batch axes: the same values as one state at a time."""
+  states = robot.random_states(jax.random.key(6), 24).reshape(4, 6, 10)
+  points = robot.forward_kinematics(states)
+  gaps, chassis = robot.self_clearances_of(points.sphere_centres, states)
+  for i, j in [(0, 0), (1, 4), (3, 5)]:
+    one = robot.forward_kinematics(states[i, j])
+    for batched, single in zip(points, one):
+      np.testing.assert_allclose(batched[i, j], single, atol=1e-6)
+    one_gaps, one_chassis = robot.self_clearances(states[i, j])
+    np.testing.assert_allclose(gaps[i, j], one_gaps, atol=1e-6)
+    np.testing.assert_allclose(chassis[i, j], one_chassis, atol=1e-6)

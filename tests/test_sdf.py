@@ -3,6 +3,7 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.test_util import check_grads
 
 from ptdm_jax import geometry, sdf
 from ptdm_jax import robot as robot_lib
@@ -53,6 +54,20 @@ def test_grid_lookup_within_half_a_voxel_diagonal():
   # At cell centres the lookup returns the stored value.
   centres = sdf.cell_centres(scene.bounds_min, sdf.DEFAULT_SHAPE, sdf.DEFAULT_RESOLUTION)
   np.testing.assert_allclose(sdf.lookup(grid, centres[10, 20, 5]), grid.values[10, 20, 5], atol=1e-5)
+
+
+def test_lookup_derivatives_match_finite_differences_in_both_modes():
+  """The lookup's own derivative rule (value and slope from the same corners) against finite differences, forward
+  and reverse, in the point and in the grid's values; inside cells, where multilinear interpolation is smooth."""
+  grid = sdf.build_sdf_grid(_scene())
+  base = sdf.build_base_grid(_scene())
+  for g, point in ((grid, jnp.array([1.03, -0.84, 0.47])), (base, jnp.array([-1.46, 2.13]))):
+    check_grads(lambda p: sdf.lookup(g, p), (point,), order=1, modes=("fwd", "rev"), eps=1e-3,
+                              atol=1e-2, rtol=1e-2)
+    # Linear in the values: the gradient there holds the interpolation weights, which sum to one.
+    weights = jax.grad(lambda v: sdf.lookup(g.replace(values=v), point))(g.values)
+    assert np.count_nonzero(weights) == 2 ** point.shape[0]
+    np.testing.assert_allclose(float(jnp.sum(weights)), 1.0, atol=1e-6)
 
 
 def test_lookup_gradient_is_finite_and_points_away_from_obstacles():
