@@ -31,13 +31,12 @@ def safe_loss(scene: scene_lib.Scene, states: jax.Array, arm_factor: float = tra
   """
   radii = robot_lib.sphere_radii(robot)
 
-  def one(state):
-    centres = robot_lib.sphere_centres(state, robot)
-    arm = jax.vmap(scene_lib.scene_sdf, (None, 0))(scene, centres)
-    base = scene_lib.base_sdf(scene, state[:2], robot.base_height)
-    return jnp.sum(jax.nn.relu(arm_factor * radii - arm)) + jax.nn.relu(base_factor * robot.base_radius - base)
-
-  return jnp.mean(jax.vmap(one)(states))
+  centres = robot_lib.sphere_centres(states, robot)  # (N, 12, 3), FK over the whole path at once
+  arm = jax.vmap(scene_lib.scene_sdf, (None, 0))(scene, centres.reshape(-1, 3)).reshape(centres.shape[:-1])
+  base = jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, states[:, :2], robot.base_height)
+  per_state = (jnp.sum(jax.nn.relu(arm_factor * radii - arm), axis=-1)
+               + jax.nn.relu(base_factor * robot.base_radius - base))
+  return jnp.mean(per_state)
 
 
 def _steps(path: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:

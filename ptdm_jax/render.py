@@ -119,7 +119,7 @@ def scene_polygons(scene: scene_lib.Scene) -> tuple[np.ndarray, np.ndarray, np.n
   return np.concatenate(quads), np.concatenate(faces), np.concatenate(edges)
 
 
-_sphere_centres = jax.jit(jax.vmap(robot_lib.sphere_centres))
+_sphere_centres = jax.jit(robot_lib.sphere_centres)
 _UNIT_SPHERE = sphere_quads(np.zeros(3), 1.0, rings=6, sectors=10)
 
 

@@ -158,4 +158,3 @@ def test_wrong_checkpoints_give_clear_errors(smoke_run, tmp_path):
   (tmp_path / "empty").mkdir()
   with pytest.raises(ValueError, match="config.json"):
     planner_lib.Planner("ptdm", checkpoint=str(tmp_path / "empty"))
-

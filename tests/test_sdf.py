@@ -62,8 +62,7 @@ def test_lookup_derivatives_match_finite_differences_in_both_modes():
   grid = sdf.build_sdf_grid(_scene())
   base = sdf.build_base_grid(_scene())
   for g, point in ((grid, jnp.array([1.03, -0.84, 0.47])), (base, jnp.array([-1.46, 2.13]))):
-    check_grads(lambda p: sdf.lookup(g, p), (point,), order=1, modes=("fwd", "rev"), eps=1e-3,
-                              atol=1e-2, rtol=1e-2)
+    check_grads(lambda p: sdf.lookup(g, p), (point,), order=1, modes=("fwd", "rev"), eps=1e-3, atol=1e-2, rtol=1e-2)
     # Linear in the values: the gradient there holds the interpolation weights, which sum to one.
     weights = jax.grad(lambda v: sdf.lookup(g.replace(values=v), point))(g.values)
     assert np.count_nonzero(weights) == 2 ** point.shape[0]
