@@ -120,6 +120,11 @@ class ArmPoints(NamedTuple):
 # several times slower than its arithmetic), and on CPU a vmapped chain of stacked 3-vectors took 1.6x as long
 # as this with its gradient (session 28).
 Vector = tuple[jax.Array, jax.Array, jax.Array]
+# Elementwise as it is, the chain would be fused whole into each consumer, which on GPU recomputes it per output
+# element: an H100 spent 62 % of the optimiser's time in three such fusions. Materialising the frame every 3rd
+# joint cut the optimiser's iteration 481 -> 166 us and its value-and-gradient 5.9x there, with the same plans
+# (results/fk_fusion_s29/).
+_MATERIALISE_FRAME_EVERY = 3
 
 
 def _axpy(a: Vector, b: Vector, k) -> Vector:
@@ -156,6 +161,8 @@ def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints
     position = _axpy(position, columns[2], length)
     if i < NUM_JOINTS:
       columns = _turn(columns, robot.joint_axes[i], q[..., i])
+      if (i + 1) % _MATERIALISE_FRAME_EVERY == 0:
+        position, columns = jax.lax.optimization_barrier((position, columns))
   stack = lambda vectors: jnp.stack([jnp.stack(v, -1) for v in vectors], -2)
   sphere_centres = stack([_axpy(segment_starts[k], segment_axes[k], offset)
                           for k, offset in zip(robot.sphere_segment, robot.sphere_offset)])
