@@ -120,10 +120,10 @@ class ArmPoints(NamedTuple):
 # several times slower than its arithmetic), and on CPU a vmapped chain of stacked 3-vectors took 1.6x as long
 # as this with its gradient (session 28).
 Vector = tuple[jax.Array, jax.Array, jax.Array]
-# Elementwise as it is, the chain would be fused whole into each consumer, which on GPU recomputes it per output
-# element: an H100 spent 62 % of the optimiser's time in three such fusions. Materialising the frame every 3rd
-# joint cut the optimiser's iteration 481 -> 166 us and its value-and-gradient 5.9x there, with the same plans
-# (results/fk_fusion_s29/).
+# Elementwise as it is, the chain is fused whole into each consumer, which on GPU recomputes it per output element:
+# an H100 spent 62 % of the optimiser's time in three such fusions. There, materialising the frame every 3rd joint
+# cut the optimiser's iteration 481 -> 166 us and the cost's value-and-gradient 5.9x, with the same plans; on this
+# CPU the same barriers made the value-and-gradient 1.3-1.7x slower, so they are GPU-only (results/fk_fusion_s29/).
 _MATERIALISE_FRAME_EVERY = 3
 
 
@@ -144,8 +144,12 @@ def _turn(columns: tuple[Vector, Vector, Vector], axis: str, angle: jax.Array) -
   raise ValueError(f"joint axis: expected 'z' or 'y', got {axis!r}")
 
 
-def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints:
-  """Collision-sphere centres, joint origins and mount position of states `[x, y, theta, q1..q7]` (..., 10)."""
+def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA, materialise_frames: bool | None = None
+                       ) -> ArmPoints:
+  """Collision-sphere centres, joint origins and mount position of states `[x, y, theta, q1..q7]` (..., 10).
+
+  materialise_frames: put optimisation barriers on the chain (the same values; see `_MATERIALISE_FRAME_EVERY`);
+  None: where the default backend is a GPU, read when traced."""
   x, y, theta, q = state[..., 0], state[..., 1], state[..., 2], state[..., 3:]
   c, s = jnp.cos(theta), jnp.sin(theta)
   zero, one = jnp.zeros_like(x), jnp.ones_like(x)
@@ -154,6 +158,7 @@ def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints
   cy, sy = jnp.cos(theta + robot.mount_yaw), jnp.sin(theta + robot.mount_yaw)
   columns = ((cy, sy, zero), (-sy, cy, zero), (zero, zero, one))
   position = mount_position
+  materialise = jax.default_backend() == "gpu" if materialise_frames is None else materialise_frames
   segment_starts, segment_axes = [], []
   for i, length in enumerate(robot.segment_lengths):
     segment_starts.append(position)
@@ -161,7 +166,7 @@ def forward_kinematics(state: jax.Array, robot: RobotSpec = DDMOMA) -> ArmPoints
     position = _axpy(position, columns[2], length)
     if i < NUM_JOINTS:
       columns = _turn(columns, robot.joint_axes[i], q[..., i])
-      if (i + 1) % _MATERIALISE_FRAME_EVERY == 0:
+      if materialise and (i + 1) % _MATERIALISE_FRAME_EVERY == 0:
         position, columns = jax.lax.optimization_barrier((position, columns))
   stack = lambda vectors: jnp.stack([jnp.stack(v, -1) for v in vectors], -2)
   sphere_centres = stack([_axpy(segment_starts[k], segment_axes[k], offset)

@@ -131,3 +131,17 @@ def test_fk_and_self_clearances_take_batch_axes_whole():
     one_gaps, one_chassis = robot.self_clearances(states[i, j])
     np.testing.assert_allclose(gaps[i, j], one_gaps, atol=1e-6)
     np.testing.assert_allclose(chassis[i, j], one_chassis, atol=1e-6)
+
+
+def test_materialised_frames_change_no_value_or_gradient():
+  """The GPU's optimisation barriers on the FK chain leave its values and gradients as they are."""
+  states = robot.random_states(jax.random.key(8), 16)
+  weights = jax.random.normal(jax.random.key(9), (16, 12, 3))
+  cost = lambda s, materialise: jnp.sum(weights * robot.forward_kinematics(s, materialise_frames=materialise)
+                                        .sphere_centres)
+  for materialise in (False, True):
+    points = jax.jit(robot.forward_kinematics, static_argnums=(1, 2))(states, robot.DDMOMA, materialise)
+    np.testing.assert_allclose(points.sphere_centres, robot.sphere_centres(states), atol=1e-6)
+  grad = lambda materialise: jax.jit(jax.grad(cost), static_argnums=1)(states, materialise)
+  np.testing.assert_allclose(grad(True), grad(False), atol=1e-5)
+  assert np.any(np.abs(grad(True)) > 0)
