@@ -155,13 +155,15 @@ class Violations(NamedTuple):
 
 
 def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target: float, arm_factor: float,
-               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec) -> Violations:
+               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec,
+               chassis_margin: float | None = None) -> Violations:
   """Constraint values at every sample of a trajectory, clearances on the grids.
 
   base_target: required planar base clearance (m); arm spheres need arm_factor * r + arm_margin;
-  self-collision clearances (`robot.self_clearances_of`) need self_margin.
+  self-collision clearances (`robot.self_clearances_of`) need self_margin, the chassis keep-out chassis_margin
+  (default: self_margin).
   """
-  motion, centres = motion_violations(samples, self_margin, robot)
+  motion, centres = motion_violations(samples, self_margin, robot, chassis_margin)
   base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot)
   return motion._replace(base_clearance=base, arm_clearance=arm)
 
@@ -208,7 +210,9 @@ def objective(params: Params, multiplier: jax.Array, penalty: jax.Array, candida
   intervals = config.num_pieces * config.samples_per_piece
   samples = traj_lib.sample_uniform(traj, intervals)
   viol = violations(samples, problem, config.base_clearance_factor * config.robot.base_radius + config.grid_margin,
-                    config.arm_clearance_factor, config.grid_margin, config.self_margin, config.robot)
+                    config.arm_clearance_factor, config.grid_margin, config.self_margin, config.robot,
+                    # beyond the acceptance test's, since the smoothed penalty lets the optimum sit a little inside
+                    chassis_margin=config.self_margin + config.exact_margin)
   dt = traj.duration / intervals
   m, width = config.limit_margin, config.smooth_width
 
