@@ -55,6 +55,10 @@ class EngineConfig:
   classical: classical.ClassicalConfig = classical.ClassicalConfig()
 
   @property
+  def max_iterations(self) -> int:
+    return self.classical.trajopt.max_iterations
+
+  @property
   def triage(self) -> list | None:
     """The referee triage settings [band, self band, audit step], or None for the full check."""
     return None if self.referee_band is None else [self.referee_band, self.referee_self_band, self.audit_every]
@@ -121,6 +125,9 @@ class Engine:
     devices = np.asarray(jax.local_devices()[:num_devices or jax.local_device_count()])
     if config.audit_every < 1:
       raise ValueError(f"audit_every: expected >= 1, got {config.audit_every}")
+    if config.max_iterations < config.classical.trajopt.check_every:
+      raise ValueError(f"max_iterations: expected >= {config.classical.trajopt.check_every} (one check block), "
+                       f"got {config.max_iterations}")
     if config.batch % devices.size:
       raise ValueError(f"batch: {config.batch} is not divisible by the {devices.size} devices")
     self._keys_sharding = jax.sharding.NamedSharding(jax.sharding.Mesh(devices, ("data",)),
@@ -190,11 +197,13 @@ class Engine:
     meta_path = os.path.join(out_dir, "engine.json")
     # Folders written before the referee triage read back as None: every state checked.
     meta = {"family": self.family, "seed": self.seed, "batch": self.config.batch, "check_dt": self.config.check_dt,
-            "referee_triage": self.config.triage}
+            "referee_triage": self.config.triage, "max_iterations": self.config.max_iterations}
     if os.path.exists(meta_path):
       with open(meta_path) as f:
         previous = json.load(f)
-      if {k: previous.get(k) for k in meta} != meta:
+      # Folders written before a setting existed read back with the value they were made with.
+      made_with = {"max_iterations": trajopt.TrajOptConfig.max_iterations}
+      if {k: previous.get(k, made_with.get(k)) for k in meta} != meta:
         raise ValueError(f"{out_dir}: holds a run with settings {previous}, not {meta}; use another --out")
     else:
       with open(meta_path, "w") as f:
@@ -245,7 +254,7 @@ class Engine:
                "seconds": elapsed, "valid_per_second": made / elapsed if elapsed > 0 else None,
                "first_chunk_seconds": first_chunk_seconds,
                "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
-               "batch": self.config.batch,
+               "batch": self.config.batch, "max_iterations": self.config.max_iterations,
                "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
                "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},
                "referee_triage": self.config.triage, "referee_states": dict(self.referee_states),
@@ -269,6 +278,9 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--index-only", action="store_true", help="only write the merged index.json of --out")
   parser.add_argument("--referee-band", type=float, default=EngineConfig.referee_band,
                       help="MJX checks states within this exact clearance (m) plus an audit sample; <= 0: every state")
+  parser.add_argument("--max-iterations", type=int, default=trajopt.TrajOptConfig.max_iterations,
+                      help="optimiser iterations per problem: fewer make samples faster and plans longer (Cuboids, "
+                           "this CPU, session 29: 140 gave 1.8x the samples/s, plans 6.6%% longer at the median)")
   parser.add_argument("--max-seconds", type=float, default=None,
                       help="stop after the chunk that ends past this many seconds (time-boxed run)")
   parser.add_argument("--summary", default=None, help="also write the run's summary JSON to this file")
@@ -282,7 +294,10 @@ def main(argv: list[str] | None = None) -> int:
   num_workers = jax.process_count() if args.num_workers is None else args.num_workers
   try:
     band = args.referee_band if args.referee_band > 0 else None
-    engine = Engine(args.config, EngineConfig(batch=args.batch, referee_band=band), seed=args.seed)
+    expert = classical.ClassicalConfig(trajopt=dataclasses.replace(trajopt.TrajOptConfig(),
+                                                                   max_iterations=args.max_iterations))
+    engine = Engine(args.config, EngineConfig(batch=args.batch, referee_band=band, classical=expert),
+                    seed=args.seed)
   except ValueError as err:
     parser.error(str(err))
   print(f"family {args.config}, {jax.local_device_count()} x {jax.devices()[0].device_kind}, batch {args.batch}, "

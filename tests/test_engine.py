@@ -1,5 +1,6 @@
 """The data engine: its referee triage (which dense states MJX re-checks; host-side) and interrupted runs."""
 
+import dataclasses
 import json
 import os
 
@@ -8,7 +9,9 @@ import pytest
 
 from envgen import generate
 from experiments import configs
+from ptdm_jax import classical
 from ptdm_jax import data as data_lib
+from ptdm_jax import trajopt
 
 
 def test_referee_mask_checks_near_states_audit_steps_and_nothing_past_the_end():
@@ -34,6 +37,23 @@ def test_referee_mask_checks_near_states_audit_steps_and_nothing_past_the_end():
 def test_engine_rejects_a_zero_audit_step():
   with pytest.raises(ValueError, match="audit_every"):
     generate.Engine("cuboids", generate.EngineConfig(batch=4, audit_every=0))
+
+
+def test_engine_rejects_fewer_iterations_than_one_check_block(capsys):
+  with pytest.raises(SystemExit):
+    generate.main(["--config", "cuboids", "--num", "1", "--out", "unused", "--max-iterations", "5"])
+  assert "max_iterations: expected >= 20" in capsys.readouterr().err
+
+
+def test_a_folder_made_with_other_iterations_is_not_resumed(tmp_path):
+  """A folder from before the setting was recorded was made with the default cap: resuming it with another fails
+  before any chunk runs."""
+  (tmp_path / "engine.json").write_text(json.dumps({"family": "cuboids", "seed": 0, "batch": 4, "check_dt": 0.02,
+                                                    "referee_triage": [0.03, 0.001, 8]}))
+  expert = classical.ClassicalConfig(trajopt=dataclasses.replace(trajopt.TrajOptConfig(), max_iterations=140))
+  engine = generate.Engine("cuboids", generate.EngineConfig(batch=4, classical=expert))
+  with pytest.raises(ValueError, match="max_iterations"):
+    engine.run(1, str(tmp_path))
 
 
 def test_an_interrupted_run_keeps_its_shards_and_writes_index_and_summary(tmp_path, monkeypatch):

@@ -1,7 +1,7 @@
 """Iterations the classical planner runs per problem in the expert engine's setting (Cuboids, chunks 0-3 of seed 0 at
 batch 32, this CPU): the counts, success, and the share solved within each cap.  python iteration_counts.py 4"""
 import sys, time, json
-import jax, jax.numpy as jnp, numpy as np
+import jax, numpy as np
 from envgen import generate, families, problems as problems_lib
 from ptdm_jax import classical, planner as planner_lib
 cfg = generate.EngineConfig()
