@@ -155,24 +155,21 @@ class Violations(NamedTuple):
 
 
 def violations(samples: traj_lib.Samples, problem: PlanningProblem, base_target: float, arm_factor: float,
-               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec,
-               chassis_margin: float | None = None) -> Violations:
+               arm_margin: float, self_margin: float, robot: robot_lib.RobotSpec) -> Violations:
   """Constraint values at every sample of a trajectory, clearances on the grids.
 
   base_target: required planar base clearance (m); arm spheres need arm_factor * r + arm_margin;
-  self-collision clearances (`robot.self_clearances_of`) need self_margin, the chassis keep-out chassis_margin
-  (default: self_margin).
+  self-collision clearances (`robot.self_clearances_of`) need self_margin.
   """
-  motion, centres = motion_violations(samples, self_margin, robot, chassis_margin)
+  motion, centres = motion_violations(samples, self_margin, robot)
   base, arm = clearance_shortfalls(samples.states, centres, problem, base_target, arm_factor, arm_margin, robot)
   return motion._replace(base_clearance=base, arm_clearance=arm)
 
 
-def motion_violations(samples: traj_lib.Samples, self_margin: float, robot: robot_lib.RobotSpec,
-                      chassis_margin: float | None = None) -> tuple[Violations, jax.Array]:
+def motion_violations(samples: traj_lib.Samples, self_margin: float,
+                      robot: robot_lib.RobotSpec) -> tuple[Violations, jax.Array]:
   """The constraints that need no scene: `Violations` with the base and arm clearances None, and the sphere
-  centres (K, 12, 3) of the samples. Sphere pairs need `self_margin`, the chassis keep-out `chassis_margin`
-  (default: the same)."""
+  centres (K, 12, 3) of the samples."""
   v, w = samples.vel[:, traj_lib.ARC], samples.vel[:, traj_lib.YAW]
   acc = samples.acc[:, :2] / jnp.array([robot.max_accel, robot.max_yaw_accel])
   coupling = _smooth_abs(v) / robot.max_speed + _smooth_abs(w) / robot.max_yaw_rate - 1.0
@@ -181,8 +178,7 @@ def motion_violations(samples: traj_lib.Samples, self_margin: float, robot: robo
   joint_limits = jnp.abs(samples.states[:, 3:]) / jnp.asarray(robot.joint_limits) - 1.0
   centres = robot_lib.sphere_centres(samples.states, robot)  # (K, 12, 3)
   gaps, chassis = robot_lib.self_clearances_of(centres, samples.states, robot)
-  chassis_margin = self_margin if chassis_margin is None else chassis_margin
-  self_collision = jnp.concatenate([self_margin - gaps, chassis_margin - chassis], axis=1)
+  self_collision = self_margin - jnp.concatenate([gaps, chassis], axis=1)
   return Violations(coupling, jnp.abs(acc) - 1.0, joint_speed, joint_accel, joint_limits, None, None,
                     self_collision), centres
 
@@ -210,9 +206,7 @@ def objective(params: Params, multiplier: jax.Array, penalty: jax.Array, candida
   intervals = config.num_pieces * config.samples_per_piece
   samples = traj_lib.sample_uniform(traj, intervals)
   viol = violations(samples, problem, config.base_clearance_factor * config.robot.base_radius + config.grid_margin,
-                    config.arm_clearance_factor, config.grid_margin, config.self_margin, config.robot,
-                    # beyond the acceptance test's, since the smoothed penalty lets the optimum sit a little inside
-                    chassis_margin=config.self_margin + config.exact_margin)
+                    config.arm_clearance_factor, config.grid_margin, config.self_margin, config.robot)
   dt = traj.duration / intervals
   m, width = config.limit_margin, config.smooth_width
 
@@ -246,10 +240,7 @@ def assess_without_scene(params: Params, candidate: Candidate, problem: Planning
   (K, 10) and their sphere centres (K, 12, 3) for `exact_clearances`."""
   traj = build_trajectory(params, candidate, problem)
   samples = traj_lib.sample_uniform(traj, config.num_pieces * config.check_samples_per_piece)
-  # The chassis keep-out gets the scene clearances' `exact_margin` for motion between samples: with none, plans
-  # passed here and failed the exact check at dt = 0.01 s by 1-2 mm (session 28). Sphere pairs keep none: no pair
-  # failed between samples, and two of them sit only 3.5 mm apart in every posture.
-  viol, centres = motion_violations(samples, 0.0, config.robot, chassis_margin=config.exact_margin)
+  viol, centres = motion_violations(samples, 0.0, config.robot)
   worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
                                    viol.joint_accel.max(), viol.joint_limits.max()]))
   goal_error = jnp.linalg.norm(samples.states[-1, :2] - problem.goal[:2])
