@@ -11,7 +11,8 @@
 #               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
 #               brought back as assets/checkpoints/<that name>
 #   trace       one PTDM query's optimiser traced (kernels by name, the compiled HLO to read them back), shipped
-#               Cuboids model, into results/optimizer_trace_gpu/ (session 28's H100: 84 kernels, 271 us an iteration)
+#               Cuboids model, into results/optimizer_trace_gpu/ (session 29's H100 before the FK fix: 80 kernels, 492 us an
+#               iteration; after it, ~170 us: results/fk_fusion_s29/)
 #   benchmark   experiments.benchmark (BENCH_ARGS) on the models in /tmp/models
 #   profile     where a PTDM query's time goes (network + optimiser, extraction, confirmation), shipped Cuboids model,
 #               PROFILE_NUM problems per family, into results/tp_profile_gpu.json (session 27's H100: 101 ms a query)

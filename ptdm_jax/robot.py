@@ -121,9 +121,10 @@ class ArmPoints(NamedTuple):
 # as this with its gradient (session 28).
 Vector = tuple[jax.Array, jax.Array, jax.Array]
 # Elementwise as it is, the chain is fused whole into each consumer, which on GPU recomputes it per output element:
-# an H100 spent 62 % of the optimiser's time in three such fusions. There, materialising the frame every 3rd joint
-# cut the optimiser's iteration 481 -> 166 us and the cost's value-and-gradient 5.9x, with the same plans; on this
-# CPU the same barriers made the value-and-gradient 1.3-1.7x slower, so they are GPU-only (results/fk_fusion_s29/).
+# an H100 spent 62 % of the optimiser's time in such fusions (three, at two batch shapes). There, materialising the
+# frame every 3rd joint cut the optimiser's iteration 481 -> 166 us and the cost's value-and-gradient 5.9x, with the
+# same plans; on this CPU the same barriers made the value-and-gradient 1.3-1.7x slower, so they are GPU-only
+# (results/fk_fusion_s29/).
 _MATERIALISE_FRAME_EVERY = 3
 
 
