@@ -201,8 +201,8 @@ class Engine:
     if os.path.exists(meta_path):
       with open(meta_path) as f:
         previous = json.load(f)
-      # Folders written before a setting existed read back with the value they were made with.
-      made_with = {"max_iterations": trajopt.TrajOptConfig.max_iterations}
+      # Folders written before a setting was recorded read back with the value every one was made with.
+      made_with = {"max_iterations": 300}
       if {k: previous.get(k, made_with.get(k)) for k in meta} != meta:
         raise ValueError(f"{out_dir}: holds a run with settings {previous}, not {meta}; use another --out")
     else:
@@ -278,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--index-only", action="store_true", help="only write the merged index.json of --out")
   parser.add_argument("--referee-band", type=float, default=EngineConfig.referee_band,
                       help="MJX checks states within this exact clearance (m) plus an audit sample; <= 0: every state")
-  parser.add_argument("--max-iterations", type=int, default=trajopt.TrajOptConfig.max_iterations,
+  parser.add_argument("--max-iterations", type=int, default=EngineConfig().max_iterations,
                       help="optimiser iterations per problem: fewer make samples faster and plans longer (Cuboids, "
                            "this CPU, session 29: 140 gave 1.8x the samples/s, plans 6.6%% longer at the median)")
   parser.add_argument("--max-seconds", type=float, default=None,
@@ -294,8 +294,9 @@ def main(argv: list[str] | None = None) -> int:
   num_workers = jax.process_count() if args.num_workers is None else args.num_workers
   try:
     band = args.referee_band if args.referee_band > 0 else None
-    expert = classical.ClassicalConfig(trajopt=dataclasses.replace(trajopt.TrajOptConfig(),
-                                                                   max_iterations=args.max_iterations))
+    expert = EngineConfig().classical  # the engine's expert, with the optimiser's cap from the command line
+    expert = dataclasses.replace(expert, trajopt=dataclasses.replace(expert.trajopt,
+                                                                     max_iterations=args.max_iterations))
     engine = Engine(args.config, EngineConfig(batch=args.batch, referee_band=band, classical=expert),
                     seed=args.seed)
   except ValueError as err:
