@@ -11,7 +11,7 @@ for cap in 300 140; do
 done
 timeout 240 python3 -m experiments.benchmark --families cuboids --methods ptdm --num 256 --batch 256 --attempts 2 \
   --sample-counts "" --sweep-problems 0 --out $OUT/bench 2>&1 | tr '\r' '\n' | grep -v -i warp | tail -25
-TRACE_TIMEOUT=150 bash experiments/gpu_session.sh trace > /dev/null 2>&1
-cp -r results/optimizer_trace_gpu $OUT/ 2>/dev/null; cp $OUT/session.log $OUT/trace_session.log 2>/dev/null
+timeout 150 python3 results/optimizer_trace_s28/trace_optimize.py --out /tmp/trace 2>&1 | grep -v -i warp | tail -5
+mkdir -p $OUT/trace && cp /tmp/trace/summary.json /tmp/trace/optimize_hlo.txt.gz /tmp/trace/trace/plugins/profile/*/perfetto_trace.json.gz $OUT/trace/
 tar czf $OUT/jax_cache.tgz -C /tmp/jax_cache . ; [ "$(du -m $OUT/jax_cache.tgz | cut -f1)" -lt 15 ] || rm -f $OUT/jax_cache.tgz
 ls -la $OUT
