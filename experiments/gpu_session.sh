@@ -6,7 +6,8 @@
 #   network     PTDM inference latency/throughput and training samples/s (experiments.bench_network)
 #   classical   classical planner on held-out problems (experiments.bench_classical)
 #   data        expert data of every family at once (ENGINE_WORKERS processes each), time-boxed to DATA_SECONDS, into
-#               /tmp/data_<family>; engine summaries in results/engine_<family>_gpu_w<worker>.json
+#               /tmp/data_<family>; engine summaries in results/engine_<family>_gpu_w<worker>.json; ENGINE_ARGS are
+#               passed on (e.g. --max-iterations 140)
 #   train       the TRAIN_CONFIGS models at once (default: one PTDM per family), each time-boxed to
 #               TRAIN_SECONDS; a second call resumes; exported to /tmp/models/<config with : as -> and
 #               brought back as assets/checkpoints/<that name>
@@ -87,7 +88,7 @@ for step in "$@"; do
             for (( w = 0; w < workers; w++ )); do
               spawn "data_${f}_$w" "$(( ${DATA_SECONDS:-60} + 200 ))" python3 -m envgen.generate --config="$f" \
                 --num 10000000 --out "/tmp/data_$f" --batch "$batch" --max-seconds "${DATA_SECONDS:-60}" \
-                --worker "$w" --num-workers "$workers" --summary "results/engine_${f}_gpu_w$w.json"
+                --worker "$w" --num-workers "$workers" --summary "results/engine_${f}_gpu_w$w.json" ${ENGINE_ARGS:-}
               names+=("data_${f}_$w"); done; done
           finish_parallel "${names[@]}"
           for f in ${families//,/ }; do run 60 python3 -m envgen.generate --config="$f" --num 1 --out "/tmp/data_$f" \
