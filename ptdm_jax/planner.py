@@ -41,6 +41,12 @@ DT = 0.01
 CONFIRM_BUFFER = 4096
 
 
+@functools.partial(jax.jit, static_argnums=(1, 2))
+def _states_of_rows(trajs: traj_lib.Trajectory, dt: float, num_states: int) -> jax.Array:
+  """(n, num_states, 10) states every dt of n stacked trajectories, each repeating its final state past its end."""
+  return jax.vmap(lambda traj: traj_lib.states_at_steps(traj, dt, num_states - 1))(trajs)
+
+
 @dataclasses.dataclass
 class PlanOutput:
   """One problem's plan, in the plan file's fields (design.md)."""
@@ -309,7 +315,7 @@ class Planner:
     self.confirm = confirm
     self.min_capacity = tuple(int(c) for c in min_capacity)
     self._best = jax.jit(jax.vmap(trajopt.best_trajectory))
-    self._clearances = jax.jit(clearance.path_clearances)
+    self._clearances = jax.jit(jax.vmap(clearance.path_clearances))
     # A classical fallback re-plans a batch's failures in one batch. The OMPL one re-plans them on the host, one at
     # a time, then optimises its path as a single candidate; without the ompl package it is left out.
     self.fallback = fallback if fallback != "ompl" or ompl_fallback.AVAILABLE else None
@@ -338,26 +344,57 @@ class Planner:
     result, traj = self._optimize_one(problem, jnp.asarray(path, jnp.float32), config)
     return bool(result.success), traj
 
-  def _collision(self, scene: scene_lib.Scene, states: np.ndarray) -> str | None:
-    """Why the sampled states collide, or None if they are all clear."""
+  def _collisions(self, scenes: scene_lib.Scene, states: jax.Array, counts: np.ndarray) -> list[str | None]:
+    """Why each row's first `counts` states collide, or None where they are all clear; rows of stacked scenes and
+    states (n, M, 10), M a multiple of CONFIRM_BUFFER, all measured in one call (exact) or one row at a time (mjx)."""
     if self.confirm == "mjx":
-      scene_hit, self_hit = validate.make_referee(tuple(scene.capacity)).check(scene, states, check_limits=False)
-      if np.any(scene_hit):
-        return "the referee found a collision with the scene"
-      return "the referee found a self-collision" if np.any(self_hit) else None
-    padded = traj_lib.repeat_last(states, CONFIRM_BUFFER * -(-len(states) // CONFIRM_BUFFER))
-    c = jax.device_get(self._clearances(scene, jnp.asarray(padded, jnp.float32), len(states)))
-    for name, value in c._asdict().items():
-      if value < 0.0:
-        return f"exact check: {name} clearance {float(value):.4f} m < 0"
-    return None
+      referee = validate.make_referee(scenes.capacity)
+      reasons = []
+      for i, count in enumerate(counts):
+        scene_hit, self_hit = referee.check(scene_lib.index_scene(scenes, i), np.asarray(states[i, :count]),
+                                            check_limits=False)
+        reasons.append("the referee found a collision with the scene" if np.any(scene_hit) else
+                       "the referee found a self-collision" if np.any(self_hit) else None)
+      return reasons
+    least = jax.device_get(self._clearances(scenes, states, np.asarray(counts, np.int32)))._asdict()
+    return [next((f"exact check: {name} clearance {float(value[i]):.4f} m < 0" for name, value in least.items()
+                  if value[i] < 0.0), None) for i in range(len(counts))]
+
+  def _confirm(self, scenes: scene_lib.Scene, trajs: traj_lib.Trajectory, solved: np.ndarray):
+    """[(states every dt, verdict, failure reason)] of each row of stacked scenes and host-side trajectories, all
+    rows at once: the optimiser's acceptance (`solved`), then the confirmation of every state of the accepted."""
+    durations = np.asarray(trajs.duration, np.float64)
+    finite = np.isfinite(durations)
+    counts = np.where(finite, traj_lib.steps_to_end(np.where(finite, durations, 0.0), self.dt) + 1, 1)
+    buffer = CONFIRM_BUFFER * -(-int(counts.max()) // CONFIRM_BUFFER)
+    trajs = trajs.replace(duration=np.where(finite, durations, 1.0).astype(np.float32))  # unused rows kept finite
+    states = _states_of_rows(trajs, float(self.dt), buffer)
+    checked = finite & np.asarray(solved, bool)
+    reasons = self._collisions(scenes, states, np.where(checked, counts, 1))
+    states = np.asarray(jax.device_get(states), np.float64)
+    return [(states[i, :counts[i]] if finite[i] else None, bool(checked[i]) and reasons[i] is None,
+             reasons[i] if checked[i] else "no candidate passed the optimiser's acceptance test")
+            for i in range(len(durations))]
+
+  def _confirm_one(self, scene: scene_lib.Scene, traj: traj_lib.Trajectory, solved: bool):
+    """`_confirm` of a single problem."""
+    one = lambda x: np.asarray(x)[None]
+    return self._confirm(jax.tree.map(one, scene), jax.tree.map(one, traj), np.array([solved]))[0]
+
+  def _batch_size(self, n: int) -> int:
+    """The rows a batch of n problems is solved in: n, or a multiple of the devices it is split over."""
+    devices = self._split.mesh.size
+    return n + (-n % devices if n >= devices else 0)
 
   def compile_confirmation(self, scenes: list[scene_lib.Scene]) -> None:
-    """Compiles the exact confirmation for the capacity `scenes` share, so that a timed plan includes no compile
-    (~2 s on a 2-core CPU) even where every plan before it failed the optimiser and was never confirmed."""
+    """Compiles the exact confirmation of a batch of `scenes`, padded as `plan` pads them, so that a timed plan
+    includes no compile (~2 s on a 2-core CPU) even where every plan before it failed the optimiser and was never
+    confirmed."""
     if self.confirm == "exact":
-      scene = scene_lib.index_scene(scene_lib.pad_and_stack(scenes, self.min_capacity), 0)  # as `plan` pads them
-      self._collision(scene, np.zeros((1, robot_lib.STATE_DIM), np.float32))  # a plan's call: its shapes and types
+      rows = self._batch_size(len(scenes))
+      batch = scene_lib.pad_and_stack(scenes + scenes[-1:] * (rows - len(scenes)), self.min_capacity)
+      states = np.zeros((rows, CONFIRM_BUFFER, robot_lib.STATE_DIM), np.float32)
+      self._collisions(batch, states, np.ones(rows, int))
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
     """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
@@ -369,7 +406,7 @@ class Planner:
     inputs = (batch, starts, goals)
     devices = self._split.mesh.size if n >= self._split.mesh.size else 1
     if devices > 1:  # padded to a multiple of the devices with copies of the last problem
-      repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], -n % devices, 0)])
+      repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], self._batch_size(n) - n, 0)])
       inputs = jax.device_put(jax.tree.map(repeat_last, inputs), self._split)
     problems = jax.block_until_ready(prepare_batch(*inputs))
 
@@ -400,8 +437,8 @@ class Planner:
     size, method = problems.start.shape[0], self.method
     for attempt in range(method.attempts):
       batch_problems = problems
-      if todo != list(range(len(todo))):  # gathered, repeated to the batch's shape: the same compiled program
-        rows = np.array(todo + todo[-1:] * (size - len(todo)))
+      rows = np.array(todo + todo[-1:] * (size - len(todo)))  # repeated to the batch's shape: the same programs
+      if todo != list(range(len(todo))):
         batch_problems = jax.tree.map(lambda x: x[rows], problems)
         if devices > 1:
           batch_problems = jax.device_put(batch_problems, self._split)
@@ -412,15 +449,17 @@ class Planner:
       solve_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
       success, iterations = np.asarray(result.success), np.asarray(result.iterations)
       routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
+      begin = time.perf_counter()
+      confirmed = self._confirm(jax.tree.map(lambda x: x[rows], batch), trajectories, success)
+      confirm_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
       for j, i in enumerate(todo):
-        begin = time.perf_counter()
-        traj = jax.tree.map(lambda x: x[j], trajectories)
-        states, verdict, reason = self._confirm(scene_lib.index_scene(batch, i), traj, bool(success[j]))
+        states, verdict, reason = confirmed[j]
         if not routed[j]:
           reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
-        confirm_ms, o = 1e3 * (time.perf_counter() - begin), outcome[i]
-        outcome[i] = _Outcome(traj, states, verdict, reason, o.time_ms + solve_ms + confirm_ms,
-                              o.iterations + int(iterations[j]), attempt, method.name)
+        o = outcome[i]
+        outcome[i] = _Outcome(jax.tree.map(lambda x: x[j], trajectories), states, verdict, reason,
+                              o.time_ms + solve_ms + confirm_ms, o.iterations + int(iterations[j]), attempt,
+                              method.name)
       todo = [i for i in todo if not outcome[i].verdict]
       if not todo:
         break
@@ -433,27 +472,18 @@ class Planner:
     if traj is None:
       why = f"no path within {self.fallback_time:g} s"
     else:
-      states, verdict, why = self._confirm(scene, traj, solved)
+      states, verdict, why = self._confirm_one(scene, jax.device_get(traj), solved)
       if verdict:
         o.traj, o.states, o.verdict, o.reason, o.expert = traj, states, verdict, why, "ompl"
     if not o.verdict:
       o.reason = f"{o.reason}; the OMPL fallback: {why}"
     o.time_ms += 1e3 * (time.perf_counter() - begin)
 
-  def _confirm(self, scene: scene_lib.Scene, traj: traj_lib.Trajectory, solved: bool):
-    """(states every dt, verdict, failure reason) of an optimised trajectory: the optimiser's acceptance,
-    then the confirmation of every state."""
-    states = traj_lib.states_every(traj, self.dt) if np.isfinite(float(traj.duration)) else None
-    if not solved:
-      return states, False, "no candidate passed the optimiser's acceptance test"
-    reason = self._collision(scene, states)
-    return states, reason is None, reason
-
   def _plan_ompl(self, problem: trajopt.PlanningProblem, scene: scene_lib.Scene, problem_id: str) -> PlanOutput:
     """The `ompl` method on one problem: sampling-based path, our optimiser, the same confirmation."""
     begin = time.perf_counter()
     solved, traj = self._ompl_plan(problem)
-    states, ok, reason = (self._confirm(scene, traj, True) if solved
+    states, ok, reason = (self._confirm_one(scene, jax.device_get(traj), True) if solved
                           else (None, False, "OMPL found no path, or its optimisation failed"))
     elapsed = time.perf_counter() - begin
     return PlanOutput(id=problem_id, method="ompl", success=ok, plan_time_ms=1e3 * elapsed,

@@ -12,6 +12,7 @@ import numpy as np
 
 from envgen import scene_io
 from experiments import plan as plan_command
+from ptdm_jax import clearance
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot
 from ptdm_jax import scene as scene_lib
@@ -80,24 +81,31 @@ def test_plan_command_writes_checked_plans_and_error_lines(tmp_path):
 
 
 def test_one_compiled_confirmation_covers_every_plan_length():
-  """After compile_confirmation, confirming a plan of up to CONFIRM_BUFFER states compiles nothing; a longer one
-  compiles once more."""
+  """After compile_confirmation, confirming a batch's plans of up to CONFIRM_BUFFER states compiles nothing; a
+  longer one compiles once more."""
   # Seven spheres in a corner: their capacity bucket (4, 8, 1) is one no other test plans in, so the compile counted
   # here is this test's own.
   corner = [((4.5, 4.5 - 0.2 * i, 0.1), 0.05) for i in range(7)]
   scene = scene_lib.make_scene(boxes=scene_lib.room_walls(), spheres=corner)
   p = planner_lib.Planner("classical")
   before = p._clearances._cache_size()
-  p.compile_confirmation([scene])
+  p.compile_confirmation([scene, scene])
   assert p._clearances._cache_size() == before + 1
-  padded = scene_lib.index_scene(scene_lib.pad_and_stack([scene]), 0)
-  states = np.zeros((planner_lib.CONFIRM_BUFFER + 1, robot.STATE_DIM), np.float32)
-  states[:, 3:] = robot.DDMOMA.tucked_joints
-  for count in (100, 301, planner_lib.CONFIRM_BUFFER):
-    assert p._collision(padded, states[:count]) is None
+  batch = scene_lib.pad_and_stack([scene, scene])
+  states = np.zeros((2, 2 * planner_lib.CONFIRM_BUFFER, robot.STATE_DIM), np.float32)
+  states[..., 3:] = robot.DDMOMA.tucked_joints
+  buffer = states[:, :planner_lib.CONFIRM_BUFFER]
+  for counts in ((100, 301), (1, planner_lib.CONFIRM_BUFFER)):
+    assert p._collisions(batch, buffer, np.array(counts)) == [None, None]
   assert p._clearances._cache_size() == before + 1
-  assert p._collision(padded, states) is None
+  assert p._collisions(batch, states, np.array([1, planner_lib.CONFIRM_BUFFER + 1])) == [None, None]
   assert p._clearances._cache_size() == before + 2
+  # Rows are judged apart: the second robot standing on the corner's spheres, the first clear.
+  buffer[1, :, :2] = (4.5, 3.9)
+  reasons = p._collisions(batch, buffer, np.array([100, 100]))
+  assert reasons[0] is None and reasons[1].startswith("exact check")
+  exact = clearance.state_clearances(scene_lib.index_scene(batch, 1), jnp.asarray(buffer[1, 0]))
+  assert min(float(c) for c in exact) < 0.0
 
 
 def test_commands_turn_on_the_compilation_cache_unless_one_is_set(tmp_path):
