@@ -1,7 +1,7 @@
 """Session 30: plans/s of one PTDM planner in batches (the confirmation of a batch's plans at once, or one plan at a
 time before), and T.P. at batch 1, on the held-out Cuboids problems; prints JSON. Run from the checkout to measure.
 
-  python results/confirm_batch_s30/batch_rate.py --num 32 --batch 16 --single 12
+  PYTHONPATH=$PWD python results/confirm_batch_s30/batch_rate.py --num 32 --batch 16 --single 12
 """
 import argparse
 import json
