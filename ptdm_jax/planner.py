@@ -345,36 +345,37 @@ class Planner:
     return bool(result.success), traj
 
   def _collisions(self, scenes: scene_lib.Scene, states: jax.Array, counts: np.ndarray) -> list[str | None]:
-    """Why each row's first `counts` states collide, or None where they are all clear; rows of stacked scenes and
-    states (n, M, 10), M a multiple of CONFIRM_BUFFER, all measured in one call (exact) or one row at a time (mjx)."""
+    """Why each row's first `counts` states collide, or None where they are all clear (or `counts` is 0: not
+    measured); rows of stacked scenes and states (n, M, 10), M a multiple of CONFIRM_BUFFER, all measured in one
+    call (exact) or one row at a time (mjx)."""
     if self.confirm == "mjx":
-      referee = validate.make_referee(scenes.capacity)
+      referee, states = validate.make_referee(scenes.capacity), np.asarray(jax.device_get(states))
       reasons = []
       for i, count in enumerate(counts):
-        scene_hit, self_hit = referee.check(scene_lib.index_scene(scenes, i), np.asarray(states[i, :count]),
-                                            check_limits=False)
+        scene_hit, self_hit = (referee.check(scene_lib.index_scene(scenes, i), states[i, :count], check_limits=False)
+                               if count else (False, False))
         reasons.append("the referee found a collision with the scene" if np.any(scene_hit) else
                        "the referee found a self-collision" if np.any(self_hit) else None)
       return reasons
+    # A row of count 0 is measured for its first state only (a while loop's first block), its result dropped.
     least = jax.device_get(self._clearances(scenes, states, np.asarray(counts, np.int32)))._asdict()
     return [next((f"exact check: {name} clearance {float(value[i]):.4f} m < 0" for name, value in least.items()
-                  if value[i] < 0.0), None) for i in range(len(counts))]
+                  if value[i] < 0.0), None) if counts[i] else None for i in range(len(counts))]
 
   def _confirm(self, scenes: scene_lib.Scene, trajs: traj_lib.Trajectory, solved: np.ndarray):
     """[(states every dt, verdict, failure reason)] of each row of stacked scenes and host-side trajectories, all
-    rows at once: the optimiser's acceptance (`solved`), then the confirmation of every state of the accepted."""
-    durations = np.asarray(trajs.duration, np.float64)
-    finite = np.isfinite(durations)
-    counts = np.where(finite, traj_lib.steps_to_end(np.where(finite, durations, 0.0), self.dt) + 1, 1)
-    buffer = CONFIRM_BUFFER * -(-int(counts.max()) // CONFIRM_BUFFER)
-    trajs = trajs.replace(duration=np.where(finite, durations, 1.0).astype(np.float32))  # unused rows kept finite
+    rows at once: the optimiser's acceptance (`solved`), then the confirmation of every state of the accepted
+    (states None elsewhere). Rows not `solved` cost one state each and never set the buffer's length."""
+    checked = np.asarray(solved, bool) & np.isfinite(trajs.duration)  # acceptance implies a finite duration
+    durations = np.where(checked, np.asarray(trajs.duration, np.float64), 0.0)
+    counts = np.where(checked, traj_lib.steps_to_end(durations, self.dt) + 1, 0)
+    buffer = CONFIRM_BUFFER * max(1, -(-int(counts.max()) // CONFIRM_BUFFER))
+    trajs = trajs.replace(duration=np.where(checked, durations, 1.0).astype(np.float32))  # unused rows kept finite
     states = _states_of_rows(trajs, float(self.dt), buffer)
-    checked = finite & np.asarray(solved, bool)
-    reasons = self._collisions(scenes, states, np.where(checked, counts, 1))
+    reasons = self._collisions(scenes, states, counts)
     states = np.asarray(jax.device_get(states), np.float64)
-    return [(states[i, :counts[i]] if finite[i] else None, bool(checked[i]) and reasons[i] is None,
-             reasons[i] if checked[i] else "no candidate passed the optimiser's acceptance test")
-            for i in range(len(durations))]
+    return [(states[i, :counts[i]], reasons[i] is None, reasons[i]) if checked[i] else
+            (None, False, "no candidate passed the optimiser's acceptance test") for i in range(len(counts))]
 
   def _confirm_one(self, scene: scene_lib.Scene, traj: traj_lib.Trajectory, solved: bool):
     """`_confirm` of a single problem."""
@@ -391,10 +392,10 @@ class Planner:
     includes no compile (~2 s on a 2-core CPU) even where every plan before it failed the optimiser and was never
     confirmed."""
     if self.confirm == "exact":
-      rows = self._batch_size(len(scenes))
-      batch = scene_lib.pad_and_stack(scenes + scenes[-1:] * (rows - len(scenes)), self.min_capacity)
-      states = np.zeros((rows, CONFIRM_BUFFER, robot_lib.STATE_DIM), np.float32)
-      self._collisions(batch, states, np.ones(rows, int))
+      # The OMPL fallback confirms its plans one at a time.
+      for rows in {self._batch_size(len(scenes)), *((1,) if self.fallback == "ompl" else ())}:
+        batch = scene_lib.pad_and_stack((scenes + scenes[-1:] * rows)[:rows], self.min_capacity)
+        self._collisions(batch, np.zeros((rows, CONFIRM_BUFFER, robot_lib.STATE_DIM), np.float32), np.ones(rows, int))
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
     """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
@@ -424,7 +425,7 @@ class Planner:
                        outcome[i])
     return [PlanOutput(
         id=ids[i], method=self.method.name, success=o.verdict, plan_time_ms=o.time_ms,
-        duration_s=float(o.traj.duration) if o.states is not None else None,
+        duration_s=float(o.traj.duration) if o.traj is not None and np.isfinite(o.traj.duration) else None,
         dt=self.dt, states=o.states if o.verdict else None,
         info={"iterations": o.iterations, "expert": o.expert, "devices": devices}
         | ({"attempt": o.attempt} if self.method.attempts > 1 else {})
@@ -450,7 +451,9 @@ class Planner:
       success, iterations = np.asarray(result.success), np.asarray(result.iterations)
       routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
       begin = time.perf_counter()
-      confirmed = self._confirm(jax.tree.map(lambda x: x[rows], batch), trajectories, success)
+      # (rows past len(todo) repeat its last problem's scene, not their own plans': never confirmed)
+      confirmed = self._confirm(jax.tree.map(lambda x: x[rows], batch), trajectories,
+                                success & (np.arange(size) < len(todo)))
       confirm_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
       for j, i in enumerate(todo):
         states, verdict, reason = confirmed[j]

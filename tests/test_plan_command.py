@@ -16,6 +16,7 @@ from ptdm_jax import clearance
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot
 from ptdm_jax import scene as scene_lib
+from ptdm_jax import trajectory as traj_lib
 
 Q0 = [0.0] * 7
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -130,3 +131,24 @@ def test_results_record_the_commit_they_were_told_else_the_checkout_s():
   head = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
   if head.returncode == 0:  # a git checkout: its hash, maybe with +changes
     assert run({}).startswith(head.stdout.strip())
+
+
+def test_a_batch_is_confirmed_row_by_row_as_one_plan_alone():
+  """`_confirm` of a batch: an accepted row's states are `states_every`'s (to float32 rounding) and judged on its own
+  scene; a row the optimiser did not accept is not measured and has no states."""
+  free = scene_lib.make_scene(boxes=scene_lib.room_walls())
+  blocked = scene_lib.make_scene(boxes=scene_lib.room_walls() + [((0.5, 0.0, 0.5), (0.4, 0.4, 1.0), 0.0)])
+  channels = np.concatenate([[0.0, 0.0], robot.DDMOMA.tucked_joints])
+  control = np.tile(channels, (12, 1))
+  control[:, 0] = np.concatenate([np.zeros(3), np.linspace(0.0, 1.0, 6), np.ones(3)])  # 1 m straight ahead
+  traj = traj_lib.Trajectory(start_xy=np.zeros(2, np.float32), control=control.astype(np.float32),
+                             duration=np.float32(3.0))
+  trajs = jax.tree.map(lambda x: np.stack([x] * 3), traj)
+  p = planner_lib.Planner("classical")
+  confirmed = p._confirm(scene_lib.pad_and_stack([free, blocked, free]), trajs, np.array([True, True, False]))
+  (states, verdict, reason), (_, blocked_verdict, blocked_reason), unaccepted = confirmed
+  expected = traj_lib.states_every(traj, p.dt)
+  assert verdict and reason is None and states.shape == expected.shape == (301, robot.STATE_DIM)
+  np.testing.assert_allclose(states, expected, atol=1e-5)
+  assert not blocked_verdict and blocked_reason.startswith("exact check")
+  assert unaccepted == (None, False, "no candidate passed the optimiser's acceptance test")
