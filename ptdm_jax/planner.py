@@ -377,6 +377,33 @@ class Planner:
     return [(states[i, :counts[i]], reasons[i] is None, reasons[i]) if checked[i] else
             (None, False, "no candidate passed the optimiser's acceptance test") for i in range(len(counts))]
 
+  def _confirm_runners_up(self, result: trajopt.Result, candidates: trajopt.Candidate,
+                          problems: trajopt.PlanningProblem, scenes: scene_lib.Scene, trajectories: traj_lib.Trajectory,
+                          accepted: np.ndarray, confirmed: list) -> traj_lib.Trajectory:
+    """Where the chosen candidate passed the optimiser's acceptance but not the confirmation (a contact between the
+    acceptance test's samples), confirms the next shortest accepted candidate instead, and so on, all such rows at
+    once: a row's plan becomes the shortest candidate that passes both. Updates `confirmed` in place; returns the
+    trajectories with those rows replaced."""
+    feasible = np.asarray(result.assessment.feasible) & accepted[:, None]  # (rows, candidates)
+    duration = np.where(feasible, np.asarray(result.assessment.duration), np.inf)
+    best, rows = np.asarray(result.best), np.arange(len(accepted))
+    tried = np.zeros_like(feasible)
+    tried[rows, best] = True
+    while True:
+      rejected = accepted & ~np.array([verdict for _, verdict, _ in confirmed])
+      retry = rejected & np.any(feasible & ~tried, axis=1)
+      if not retry.any():
+        return trajectories
+      pick = np.argmin(np.where(tried, np.inf, duration), axis=1)
+      tried[rows[retry], pick[retry]] = True
+      again = jax.device_get(self._best(result._replace(best=np.where(retry, pick, best)), candidates, problems))
+      rechecked = self._confirm(scenes, again, retry)
+      passed = retry & np.array([verdict for _, verdict, _ in rechecked])
+      for j in np.flatnonzero(passed):
+        confirmed[j] = rechecked[j]
+      trajectories = jax.tree.map(lambda old, new: np.where(passed.reshape((-1,) + (1,) * (old.ndim - 1)), new, old),
+                                  trajectories, again)
+
   def _confirm_one(self, scene: scene_lib.Scene, traj: traj_lib.Trajectory, solved: bool):
     """`_confirm` of a single problem."""
     one = lambda x: np.asarray(x)[None]
@@ -452,8 +479,10 @@ class Planner:
       routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
       begin = time.perf_counter()
       # (rows past len(todo) repeat its last problem's scene, not their own plans': never confirmed)
-      confirmed = self._confirm(jax.tree.map(lambda x: x[rows], batch), trajectories,
-                                success & (np.arange(size) < len(todo)))
+      scenes, accepted = jax.tree.map(lambda x: x[rows], batch), success & (np.arange(size) < len(todo))
+      confirmed = self._confirm(scenes, trajectories, accepted)
+      trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
+                                              confirmed)
       confirm_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
       for j, i in enumerate(todo):
         states, verdict, reason = confirmed[j]

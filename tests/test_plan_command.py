@@ -17,6 +17,7 @@ from ptdm_jax import planner as planner_lib
 from ptdm_jax import robot
 from ptdm_jax import scene as scene_lib
 from ptdm_jax import trajectory as traj_lib
+from ptdm_jax import trajopt
 
 Q0 = [0.0] * 7
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -133,22 +134,54 @@ def test_results_record_the_commit_they_were_told_else_the_checkout_s():
     assert run({}).startswith(head.stdout.strip())
 
 
+def _straight_trajectory(length: float, duration: float = 3.0):
+  """The base driving `length` m straight ahead from the origin, the arm tucked."""
+  control = np.tile(np.concatenate([[0.0, 0.0], robot.DDMOMA.tucked_joints]), (12, 1))
+  control[:, 0] = np.concatenate([np.zeros(3), np.linspace(0.0, length, 6), np.full(3, length)])
+  return traj_lib.Trajectory(start_xy=np.zeros(2, np.float32), control=control.astype(np.float32),
+                             duration=np.float32(duration))
+
+
+FREE_ROOM = scene_lib.make_scene(boxes=scene_lib.room_walls())
+BOX_AHEAD = scene_lib.make_scene(boxes=scene_lib.room_walls() + [((0.8, 0.0, 0.5), (0.4, 0.4, 1.0), 0.0)])
+
+
 def test_a_batch_is_confirmed_row_by_row_as_one_plan_alone():
   """`_confirm` of a batch: an accepted row's states are `states_every`'s (to float32 rounding) and judged on its own
   scene; a row the optimiser did not accept is not measured and has no states."""
-  free = scene_lib.make_scene(boxes=scene_lib.room_walls())
-  blocked = scene_lib.make_scene(boxes=scene_lib.room_walls() + [((0.5, 0.0, 0.5), (0.4, 0.4, 1.0), 0.0)])
-  channels = np.concatenate([[0.0, 0.0], robot.DDMOMA.tucked_joints])
-  control = np.tile(channels, (12, 1))
-  control[:, 0] = np.concatenate([np.zeros(3), np.linspace(0.0, 1.0, 6), np.ones(3)])  # 1 m straight ahead
-  traj = traj_lib.Trajectory(start_xy=np.zeros(2, np.float32), control=control.astype(np.float32),
-                             duration=np.float32(3.0))
+  traj = _straight_trajectory(1.0)
   trajs = jax.tree.map(lambda x: np.stack([x] * 3), traj)
   p = planner_lib.Planner("classical")
-  confirmed = p._confirm(scene_lib.pad_and_stack([free, blocked, free]), trajs, np.array([True, True, False]))
+  confirmed = p._confirm(scene_lib.pad_and_stack([FREE_ROOM, BOX_AHEAD, FREE_ROOM]), trajs,
+                         np.array([True, True, False]))
   (states, verdict, reason), (_, blocked_verdict, blocked_reason), unaccepted = confirmed
   expected = traj_lib.states_every(traj, p.dt)
   assert verdict and reason is None and states.shape == expected.shape == (301, robot.STATE_DIM)
   np.testing.assert_allclose(states, expected, atol=1e-5)
   assert not blocked_verdict and blocked_reason.startswith("exact check")
   assert unaccepted == (None, False, "no candidate passed the optimiser's acceptance test")
+
+
+def test_a_rejected_plan_gives_way_to_the_next_accepted_candidate():
+  """Where the shortest accepted candidate fails the confirmation, the next shortest accepted one is confirmed; a
+  row whose candidates all fail keeps the first failure."""
+  straight, still = _straight_trajectory(1.0), _straight_trajectory(0.0)
+  p = planner_lib.Planner("classical")
+  # Candidate 0 drives into the box, candidate 1 stays clear of it; row 1's candidate 1 was not accepted.
+  p._best = lambda result, candidates, problems: jax.tree.map(
+      lambda a, b: np.where(np.asarray(result.best).reshape((-1,) + (1,) * (a.ndim - 1)) == 0, a, b),
+      *[jax.tree.map(lambda x: np.stack([x] * 2), t) for t in (straight, still)])
+  assessment = trajopt.Assessment(feasible=np.array([[True, True], [True, False]]),
+                                  duration=np.array([[3.0, 3.5], [3.0, 3.5]]), **{
+                                      f: np.zeros((2, 2)) for f in trajopt.Assessment._fields[2:]})
+  result = trajopt.Result(params=None, assessment=assessment, best=np.array([0, 0]), success=np.array([True, True]),
+                          iterations=np.zeros(2, int))
+  scenes, accepted = scene_lib.pad_and_stack([BOX_AHEAD, BOX_AHEAD]), np.array([True, True])
+  trajectories = p._best(result, None, None)
+  confirmed = p._confirm(scenes, trajectories, accepted)
+  assert not confirmed[0][1] and not confirmed[1][1]
+  chosen = p._confirm_runners_up(result, None, None, scenes, trajectories, accepted, confirmed)
+  assert confirmed[0][1] and confirmed[0][2] is None
+  np.testing.assert_array_equal(chosen.control[0], still.control)
+  assert not confirmed[1][1] and confirmed[1][2].startswith("exact check")
+  np.testing.assert_array_equal(chosen.control[1], straight.control)
