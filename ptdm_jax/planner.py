@@ -384,7 +384,7 @@ class Planner:
     acceptance test's samples), confirms the next shortest accepted candidate instead, and so on, all such rows at
     once: a row's plan becomes the shortest candidate that passes both. Updates `confirmed` in place; returns the
     trajectories with those rows replaced."""
-    feasible = np.asarray(result.assessment.feasible) & accepted[:, None]  # (rows, candidates)
+    feasible = np.asarray(result.assessment.feasible)  # (rows, candidates)
     duration = np.where(feasible, np.asarray(result.assessment.duration), np.inf)
     best, rows = np.asarray(result.best), np.arange(len(accepted))
     tried = np.zeros_like(feasible)
@@ -478,7 +478,7 @@ class Planner:
       success, iterations = np.asarray(result.success), np.asarray(result.iterations)
       routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
       begin = time.perf_counter()
-      # (rows past len(todo) repeat its last problem's scene, not their own plans': never confirmed)
+      # (rows past len(todo) are the batch's padding: never confirmed)
       scenes, accepted = jax.tree.map(lambda x: x[rows], batch), success & (np.arange(size) < len(todo))
       confirmed = self._confirm(scenes, trajectories, accepted)
       trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
