@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import shutil
 import sys
 import time
 from typing import Any
@@ -270,7 +271,12 @@ def step_keys(base_key: jax.Array, step: int) -> tuple[jax.Array, jax.Array]:
 
 
 def init_state(network, optimizer, config, mesh) -> TrainState:
-  params = jax.jit(network.init)(jax.random.key(config.seed), *network_lib.init_inputs(config.num_points))
+  """Step 0: fresh parameters, or those of `train.init_from`."""
+  if config.train.init_from:
+    from ptdm_jax import checkpoint  # (it imports this module)
+    _, params = checkpoint.load_params(config.train.init_from, config)
+  else:
+    params = jax.jit(network.init)(jax.random.key(config.seed), *network_lib.init_inputs(config.num_points))
   state = TrainState(jnp.zeros((), jnp.int32), params, optimizer.init(params))
   return jax.device_put(state, NamedSharding(mesh, P()))
 
@@ -337,15 +343,24 @@ def checkpoint_manager(workdir: str, config) -> ocp.CheckpointManager:
   return ocp.CheckpointManager(os.path.abspath(os.path.join(workdir, "checkpoints")), options=options)
 
 
+_MODEL_SECTIONS = ("model", "diffusion", "primitives")
+
+
+def _check_same_model(directory: str, config, what: str) -> None:
+  """Raises unless the run in `directory` has config's model, diffusion and primitive settings."""
+  with open(os.path.join(directory, CONFIG_FILE)) as f:
+    saved = json.load(f)
+  ours = json.loads(config.to_json())
+  for section in _MODEL_SECTIONS:
+    if saved.get(section) != ours[section]:
+      raise ValueError(f"{directory}: holds {what} whose {section} settings differ ({saved.get(section)}); "
+                       "use another folder or the same config")
+
+
 def _write_config(workdir: str, config) -> None:
   path = os.path.join(workdir, CONFIG_FILE)
   if os.path.exists(path):
-    with open(path) as f:
-      saved = json.load(f)
-    for section in ("model", "diffusion", "primitives"):
-      if saved.get(section) != json.loads(config.to_json())[section]:
-        raise ValueError(f"{workdir}: holds a run whose {section} settings differ ({saved.get(section)}); "
-                         "use another workdir or the same config")
+    _check_same_model(workdir, config, "a run")
   with open(path, "w") as f:
     f.write(config.to_json(indent=1))
 
@@ -370,6 +385,10 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
   _check_config(config)
   os.makedirs(workdir, exist_ok=True)
   _write_config(workdir, config)
+  library_path = os.path.join(workdir, LIBRARY_FILE)
+  if config.train.init_from and not os.path.exists(library_path):
+    _check_same_model(config.train.init_from, config, "a model")
+    shutil.copyfile(os.path.join(config.train.init_from, LIBRARY_FILE), library_path)  # load_data keeps it
   mesh = make_mesh()
   train_split, heldout_split, library, normaliser = load_data(config, workdir)
   network = make_network(config)

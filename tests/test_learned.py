@@ -53,6 +53,22 @@ def test_checkpoint_export_and_clear_errors(smoke_run, tmp_path):
     checkpoint.load_model(str(tmp_path / "missing"))
 
 
+def test_a_run_can_start_from_a_trained_model(smoke_run, tmp_path):
+  base, workdir, first = smoke_run
+  model_dir = checkpoint.export_model(workdir, str(tmp_path / "model"))
+  config = base.copy_and_resolve_references()
+  config.train.init_from, config.train.num_steps, config.train.max_seconds = model_dir, 60, 1e-6
+  summary = train.train_and_evaluate(config, str(tmp_path / "finetune"), progress=False)
+  # It starts where the trained model is (the same held-out split), not from fresh parameters.
+  assert summary["heldout_at_start"]["loss"] < 0.7 * first["heldout_at_start"]["loss"]
+  with open(os.path.join(model_dir, train.LIBRARY_FILE), "rb") as a, \
+       open(os.path.join(tmp_path, "finetune", train.LIBRARY_FILE), "rb") as b:
+    assert a.read() == b.read()  # the primitive head's classes stay those it was trained on
+  config.model.d_model *= 2
+  with pytest.raises(ValueError, match="model settings differ"):
+    train.train_and_evaluate(config, str(tmp_path / "other"), progress=False)
+
+
 def test_ptdm_samples_of_different_primitives_differ(smoke_run):
   _, workdir, _ = smoke_run
   model, config = checkpoint.load_model(workdir)

@@ -60,6 +60,9 @@ def get_config(family: str = "cuboids") -> ml_collections.ConfigDict:
   c.train.keep_checkpoints = 2
   c.train.eval_batch_size = 64
   c.train.eval_batches = 8
+  # A model folder (exported or a workdir) whose parameters, primitives and normaliser a new run starts from:
+  # fine-tuning on more data keeps the primitive head's classes. Same model, diffusion and primitives settings.
+  c.train.init_from = ""
   return c
 
 
