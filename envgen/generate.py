@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import collections
 import dataclasses
+import itertools
 import json
 import os
 import sys
@@ -52,6 +53,8 @@ class EngineConfig:
   referee_band: float | None = 0.03
   referee_self_band: float = 0.001
   audit_every: int = 8
+  # Dispatch the next chunk before refereeing this one: the device plans while the host-driven referee works.
+  prefetch: bool = True
   classical: classical.ClassicalConfig = classical.ClassicalConfig()
 
   @property
@@ -134,7 +137,9 @@ class Engine:
                                                      jax.sharding.PartitionSpec("data"))
     self._device_chunk = jax.jit(_chunk_on_device, static_argnums=3)
     self.rejects = collections.Counter()
-    self.seconds = collections.Counter()  # wall time per stage: device planning, host-driven referee
+    # Wall time per stage: waiting for the device's planning (with prefetch, only what the host's work before it
+    # did not cover), the host-driven referee (its device part queued behind the next chunk's planning).
+    self.seconds = collections.Counter()
     # States of accepted trajectories, those the referee checked, and checked states it flagged although
     # their exact clearance was beyond the band (the states the triage trusts would be like these).
     self.referee_states = collections.Counter(in_trajectories=0, checked=0, flagged_beyond_band=0)
@@ -142,10 +147,18 @@ class Engine:
 
   def chunk(self, index: int) -> data_lib.Shard:
     """The valid samples of chunk `index` (deterministic in (seed, index))."""
+    return self.finish(index, self.dispatch(index))
+
+  def dispatch(self, index: int) -> dict:
+    """Starts chunk `index`'s device work and returns at once (JAX dispatches asynchronously)."""
     keys = jax.device_put(chunk_keys(self.seed, index, self.config.batch), self._keys_sharding)
+    return self._device_chunk(*keys, self.family_config, self.config)
+
+  def finish(self, index: int, pending: dict) -> data_lib.Shard:
+    """Waits for `dispatch`'s device work of chunk `index`, referees it and returns its valid samples."""
     started = time.perf_counter()
-    out = jax.device_get(self._device_chunk(*keys, self.family_config, self.config))
-    planning = time.perf_counter() - started
+    out = jax.device_get(pending)
+    planning = time.perf_counter() - started  # the wait: less than the device's time where it overlapped the host's
     self.seconds["planning"] += planning
     checked_before = self.referee_states["checked"]
     ok = out["problem_ok"].copy()
@@ -217,21 +230,34 @@ class Engine:
     have = {os.path.basename(p): len(data_lib.read_shard(p)) for p in data_lib.shard_files(out_dir)
             if mine(os.path.basename(p))}
     total = sum(have.values())
-    index, started, made = worker, time.perf_counter(), 0
+    started, made = time.perf_counter(), 0
     # The first chunk includes compilation; the steady rate is measured over the chunks after it.
     first_chunk_seconds, made_after_first = None, 0
     stopped = "done"  # or why the run ended before `num`: "max_seconds", "interrupted"
     with tqdm(total=num, initial=min(total, num), unit="traj", disable=not progress, file=sys.stderr) as bar:
       # Ctrl-C stops between or inside chunks: the shards already written stay, and the index and summary are
       # still written.
+      todo = (i for i in itertools.count(worker, num_workers)
+              if os.path.basename(data_lib.shard_path(out_dir, i)) not in have)
+      queue = collections.deque()  # (chunk index, its dispatched device work)
+      expected = self.config.batch  # a chunk's valid samples: at most the batch, until one is made
+
+      def start_next():
+        index = next(todo)
+        queue.append((index, self.dispatch(index)))
+
       try:
         while total < num:
-          path, chunk_index = data_lib.shard_path(out_dir, index), index
-          index += num_workers
-          if os.path.basename(path) in have:
-            continue
-          shard = self.chunk(chunk_index)
-          data_lib.write_shard(path, shard)
+          if not queue:
+            start_next()
+          # The chunk after this one is dispatched before this one is refereed, so that the device plans it while
+          # the host works; not where this one is expected to complete `num` (it would be planned for nothing).
+          if self.config.prefetch and total + expected < num:
+            start_next()
+          chunk_index, pending = queue.popleft()
+          shard = self.finish(chunk_index, pending)
+          data_lib.write_shard(data_lib.shard_path(out_dir, chunk_index), shard)
+          expected = len(shard)
           total += len(shard)
           made += len(shard)
           if first_chunk_seconds is None:
@@ -255,7 +281,7 @@ class Engine:
                "first_chunk_seconds": first_chunk_seconds,
                "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
                "batch": self.config.batch, "max_iterations": self.config.max_iterations,
-               "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
+               "prefetch": self.config.prefetch, "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
                "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},
                "referee_triage": self.config.triage, "referee_states": dict(self.referee_states),
                "device": benchmarking.device_name(), "devices": int(self._keys_sharding.mesh.devices.size),
@@ -278,6 +304,10 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--index-only", action="store_true", help="only write the merged index.json of --out")
   parser.add_argument("--referee-band", type=float, default=EngineConfig.referee_band,
                       help="MJX checks states within this exact clearance (m) plus an audit sample; <= 0: every state")
+  parser.add_argument("--audit-every", type=int, default=EngineConfig.audit_every,
+                      help="MJX also checks every n-th state of each trajectory whatever its clearance")
+  parser.add_argument("--no-prefetch", action="store_true",
+                      help="plan each chunk only after the last one is refereed (for timing comparisons)")
   parser.add_argument("--max-iterations", type=int, default=EngineConfig().max_iterations,
                       help="optimiser iterations per problem: fewer make samples faster and plans longer (Cuboids, "
                            "this CPU, session 29: 140 gave 1.8x the samples/s, plans 6.6%% longer at the median)")
@@ -297,8 +327,8 @@ def main(argv: list[str] | None = None) -> int:
     expert = EngineConfig().classical  # the engine's expert, with the optimiser's cap from the command line
     expert = dataclasses.replace(expert, trajopt=dataclasses.replace(expert.trajopt,
                                                                      max_iterations=args.max_iterations))
-    engine = Engine(args.config, EngineConfig(batch=args.batch, referee_band=band, classical=expert),
-                    seed=args.seed)
+    engine = Engine(args.config, EngineConfig(batch=args.batch, referee_band=band, audit_every=args.audit_every,
+                                              prefetch=not args.no_prefetch, classical=expert), seed=args.seed)
   except ValueError as err:
     parser.error(str(err))
   print(f"family {args.config}, {jax.local_device_count()} x {jax.devices()[0].device_kind}, batch {args.batch}, "

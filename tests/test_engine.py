@@ -62,13 +62,14 @@ def test_an_interrupted_run_keeps_its_shards_and_writes_index_and_summary(tmp_pa
   engine = generate.Engine("cuboids", generate.EngineConfig(batch=4))
   calls = []
 
-  def chunk(index):
+  def finish(index, pending):
     calls.append(index)
     if len(calls) > 1:
       raise KeyboardInterrupt
     return shard
 
-  monkeypatch.setattr(engine, "chunk", chunk)
+  monkeypatch.setattr(engine, "dispatch", lambda index: index)
+  monkeypatch.setattr(engine, "finish", finish)
   summary = engine.run(10 * len(shard), str(tmp_path), progress=False)
   assert calls == [0, 1]
   assert summary["valid"] == summary["generated_now"] == len(shard) and summary["stopped"] == "interrupted"
@@ -81,8 +82,29 @@ def test_the_summary_says_why_a_run_stopped(tmp_path, monkeypatch):
   """A run that reaches `num` says "done"; one time-boxed short of it says "max_seconds" after its first chunk."""
   shard = data_lib.read_shard(data_lib.shard_files(configs.get("cuboids:smoke").data.dir)[0])
   engine = generate.Engine("cuboids", generate.EngineConfig(batch=4))
-  monkeypatch.setattr(engine, "chunk", lambda index: shard)
+  monkeypatch.setattr(engine, "dispatch", lambda index: index)
+  monkeypatch.setattr(engine, "finish", lambda index, pending: shard)
   boxed = engine.run(2 * len(shard), str(tmp_path), progress=False, max_seconds=0.0)
   assert boxed["stopped"] == "max_seconds" and boxed["valid"] == len(shard)
   resumed = engine.run(2 * len(shard), str(tmp_path), progress=False)
   assert resumed["stopped"] == "done" and resumed["valid"] == 2 * len(shard) and resumed["generated_now"] == len(shard)
+
+
+@pytest.mark.parametrize("prefetch", [True, False])
+def test_the_next_chunk_is_planned_while_this_one_is_refereed(tmp_path, monkeypatch, prefetch):
+  """With prefetch, chunk i + 1 is dispatched before chunk i is finished, except where chunk i is expected to
+  complete the run (no chunk is planned for nothing); without it, each chunk after the last. Chunks already on
+  disk are skipped either way."""
+  shard = data_lib.read_shard(data_lib.shard_files(configs.get("cuboids:smoke").data.dir)[0])
+  engine = generate.Engine("cuboids", generate.EngineConfig(batch=len(shard), prefetch=prefetch))
+  events = []
+  monkeypatch.setattr(engine, "dispatch", lambda index: events.append(("dispatch", index)) or index)
+  monkeypatch.setattr(engine, "finish", lambda index, pending: events.append(("finish", pending)) or shard)
+  data_lib.write_shard(data_lib.shard_path(str(tmp_path), 1), shard)  # chunk 1 exists: resumed past it
+  engine.run(4 * len(shard), str(tmp_path), progress=False)
+  if prefetch:
+    assert events == [("dispatch", 0), ("dispatch", 2), ("finish", 0), ("dispatch", 3), ("finish", 2),
+                      ("finish", 3)]
+  else:
+    assert events == [("dispatch", 0), ("finish", 0), ("dispatch", 2), ("finish", 2), ("dispatch", 3),
+                      ("finish", 3)]
