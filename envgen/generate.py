@@ -53,8 +53,9 @@ class EngineConfig:
   referee_band: float | None = 0.03
   referee_self_band: float = 0.001
   audit_every: int = 8
-  # Dispatch the next chunk before refereeing this one: the device plans while the host-driven referee works.
-  prefetch: bool = True
+  # Dispatch the next chunk before refereeing this one, so that the device plans while the host-driven referee
+  # works. None: on an accelerator only; on a CPU the two share the cores (this 2-core CPU, session 31: 14 % slower).
+  prefetch: bool | None = None
   classical: classical.ClassicalConfig = classical.ClassicalConfig()
 
   @property
@@ -136,6 +137,7 @@ class Engine:
     self._keys_sharding = jax.sharding.NamedSharding(jax.sharding.Mesh(devices, ("data",)),
                                                      jax.sharding.PartitionSpec("data"))
     self._device_chunk = jax.jit(_chunk_on_device, static_argnums=3)
+    self.prefetch = devices[0].platform != "cpu" if config.prefetch is None else config.prefetch
     self.rejects = collections.Counter()
     # Wall time per stage: waiting for the device's planning (with prefetch, only what the host's work before it
     # did not cover), the host-driven referee (its device part queued behind the next chunk's planning).
@@ -252,7 +254,7 @@ class Engine:
             start_next()
           # The chunk after this one is dispatched before this one is refereed, so that the device plans it while
           # the host works; not where this one is expected to complete `num` (it would be planned for nothing).
-          if self.config.prefetch and total + expected < num:
+          if self.prefetch and total + expected < num:
             start_next()
           chunk_index, pending = queue.popleft()
           shard = self.finish(chunk_index, pending)
@@ -281,7 +283,7 @@ class Engine:
                "first_chunk_seconds": first_chunk_seconds,
                "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
                "batch": self.config.batch, "max_iterations": self.config.max_iterations,
-               "prefetch": self.config.prefetch, "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
+               "prefetch": self.prefetch, "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
                "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},
                "referee_triage": self.config.triage, "referee_states": dict(self.referee_states),
                "device": benchmarking.device_name(), "devices": int(self._keys_sharding.mesh.devices.size),
@@ -306,8 +308,8 @@ def main(argv: list[str] | None = None) -> int:
                       help="MJX checks states within this exact clearance (m) plus an audit sample; <= 0: every state")
   parser.add_argument("--audit-every", type=int, default=EngineConfig.audit_every,
                       help="MJX also checks every n-th state of each trajectory whatever its clearance")
-  parser.add_argument("--no-prefetch", action="store_true",
-                      help="plan each chunk only after the last one is refereed (for timing comparisons)")
+  parser.add_argument("--prefetch", choices=("auto", "on", "off"), default="auto",
+                      help="plan the next chunk while this one is refereed (auto: on an accelerator, not on a CPU)")
   parser.add_argument("--max-iterations", type=int, default=EngineConfig().max_iterations,
                       help="optimiser iterations per problem: fewer make samples faster and plans longer (Cuboids, "
                            "this CPU, session 29: 140 gave 1.8x the samples/s, plans 6.6%% longer at the median)")
@@ -328,7 +330,8 @@ def main(argv: list[str] | None = None) -> int:
     expert = dataclasses.replace(expert, trajopt=dataclasses.replace(expert.trajopt,
                                                                      max_iterations=args.max_iterations))
     engine = Engine(args.config, EngineConfig(batch=args.batch, referee_band=band, audit_every=args.audit_every,
-                                              prefetch=not args.no_prefetch, classical=expert), seed=args.seed)
+                                              prefetch={"auto": None, "on": True, "off": False}[args.prefetch],
+                                              classical=expert), seed=args.seed)
   except ValueError as err:
     parser.error(str(err))
   print(f"family {args.config}, {jax.local_device_count()} x {jax.devices()[0].device_kind}, batch {args.batch}, "
