@@ -145,7 +145,9 @@ class Engine:
     # States of accepted trajectories, those the referee checked, and checked states it flagged although
     # their exact clearance was beyond the band (the states the triage trusts would be like these).
     self.referee_states = collections.Counter(in_trajectories=0, checked=0, flagged_beyond_band=0)
-    self.chunk_log = []  # per chunk: stage seconds and states checked (the first one includes compilation)
+    # Per chunk: stage seconds (as `seconds`: with prefetch, `referee_s` includes the next chunk's planning) and
+    # states checked; the first one includes compilation.
+    self.chunk_log = []
 
   def chunk(self, index: int) -> data_lib.Shard:
     """The valid samples of chunk `index` (deterministic in (seed, index))."""
@@ -233,8 +235,10 @@ class Engine:
             if mine(os.path.basename(p))}
     total = sum(have.values())
     started, made = time.perf_counter(), 0
-    # The first chunk includes compilation; the steady rate is measured over the chunks after it.
-    first_chunk_seconds, made_after_first = None, 0
+    # The first chunk includes compilation; the steady rate is measured over the chunks after the first (with
+    # prefetch, after the second: the first one's referee waited behind the second one's planning).
+    warm_chunks = 2 if self.prefetch else 1
+    first_chunk_seconds, finished, steady_began, made_steady = None, 0, None, 0
     stopped = "done"  # or why the run ended before `num`: "max_seconds", "interrupted"
     with tqdm(total=num, initial=min(total, num), unit="traj", disable=not progress, file=sys.stderr) as bar:
       # Ctrl-C stops between or inside chunks: the shards already written stay, and the index and summary are
@@ -262,10 +266,13 @@ class Engine:
           expected = len(shard)
           total += len(shard)
           made += len(shard)
+          finished += 1
           if first_chunk_seconds is None:
             first_chunk_seconds = time.perf_counter() - started
-          else:
-            made_after_first += len(shard)
+          if finished == warm_chunks:
+            steady_began = time.perf_counter()
+          elif finished > warm_chunks:
+            made_steady += len(shard)
           bar.update(min(len(shard), max(0, num - bar.n)))
           rate = made / (time.perf_counter() - started)
           bar.set_postfix(valid_per_s=f"{rate:.1f}", **{k: v for k, v in self.rejects.items() if v})
@@ -277,11 +284,11 @@ class Engine:
         print(f"interrupted with {total} valid samples", file=sys.stderr)
         stopped = "interrupted"
     elapsed = time.perf_counter() - started
-    steady = elapsed - (first_chunk_seconds or 0.0)
+    steady = time.perf_counter() - steady_began if steady_began is not None else 0.0
     summary = {"family": self.family, "worker": worker, "valid": total, "generated_now": made, "stopped": stopped,
                "seconds": elapsed, "valid_per_second": made / elapsed if elapsed > 0 else None,
                "first_chunk_seconds": first_chunk_seconds,
-               "steady_valid_per_second": made_after_first / steady if made_after_first and steady > 0 else None,
+               "steady_valid_per_second": made_steady / steady if made_steady and steady > 0 else None,
                "batch": self.config.batch, "max_iterations": self.config.max_iterations,
                "prefetch": self.prefetch, "rejects": {r: self.rejects[r] for r in REJECT_REASONS},
                "stage_seconds": {k: round(v, 2) for k, v in self.seconds.items()},

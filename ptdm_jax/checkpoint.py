@@ -24,9 +24,12 @@ def _abstract_params(config):
   return network, jax.eval_shape(network.init, jax.random.key(0), *network_lib.init_inputs(config.num_points))
 
 
-def load_params(directory: str, config):
-  """(network, params) of a model folder; see the module docstring for the two layouts."""
+def load_params(directory: str, config, sharding: jax.sharding.Sharding | None = None):
+  """(network, params) of a model folder; see the module docstring for the two layouts. With `sharding`, the
+  parameters are restored with it (else as they were saved: on the devices that saved them)."""
   network, abstract = _abstract_params(config)
+  if sharding is not None:
+    abstract = jax.tree.map(lambda a: jax.ShapeDtypeStruct(a.shape, a.dtype, sharding=sharding), abstract)
   exported = os.path.join(os.path.abspath(directory), PARAMS_DIR)
   with ocp.StandardCheckpointer() as checkpointer:
     if os.path.isdir(exported):

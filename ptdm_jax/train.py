@@ -11,6 +11,7 @@ loss.png, eval.json.
 
 from __future__ import annotations
 
+import filecmp
 import functools
 import json
 import os
@@ -270,11 +271,11 @@ def step_keys(base_key: jax.Array, step: int) -> tuple[jax.Array, jax.Array]:
   return tuple(jax.random.split(jax.random.fold_in(base_key, step)))
 
 
-def init_state(network, optimizer, config, mesh) -> TrainState:
-  """Step 0: fresh parameters, or those of `train.init_from`."""
-  if config.train.init_from:
+def init_state(network, optimizer, config, mesh, fresh: bool = True) -> TrainState:
+  """Step 0: fresh parameters, or those of `train.init_from` (`fresh`: nothing to resume; else placeholders)."""
+  if config.train.init_from and fresh:
     from ptdm_jax import checkpoint  # (it imports this module)
-    _, params = checkpoint.load_params(config.train.init_from, config)
+    _, params = checkpoint.load_params(config.train.init_from, config, NamedSharding(mesh, P()))
   else:
     params = jax.jit(network.init)(jax.random.key(config.seed), *network_lib.init_inputs(config.num_points))
   state = TrainState(jnp.zeros((), jnp.int32), params, optimizer.init(params))
@@ -383,12 +384,16 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
   Returns a summary: steps run, samples/s, first/last training loss, held-out metrics, device.
   """
   _check_config(config)
+  library_path = os.path.join(workdir, LIBRARY_FILE)
+  if config.train.init_from:
+    _check_same_model(config.train.init_from, config, "a model")
+    source = os.path.join(config.train.init_from, LIBRARY_FILE)
+    if os.path.exists(library_path) and not filecmp.cmp(source, library_path, shallow=False):
+      raise ValueError(f"train.init_from: {workdir} holds another run's primitives; use another workdir")
   os.makedirs(workdir, exist_ok=True)
   _write_config(workdir, config)
-  library_path = os.path.join(workdir, LIBRARY_FILE)
   if config.train.init_from and not os.path.exists(library_path):
-    _check_same_model(config.train.init_from, config, "a model")
-    shutil.copyfile(os.path.join(config.train.init_from, LIBRARY_FILE), library_path)  # load_data keeps it
+    shutil.copyfile(source, library_path)  # load_data keeps it: the head's classes stay the model's
   mesh = make_mesh()
   train_split, heldout_split, library, normaliser = load_data(config, workdir)
   network = make_network(config)
@@ -398,8 +403,8 @@ def train_and_evaluate(config: ml_collections.ConfigDict, workdir: str, progress
   train_split, heldout_split, library, normaliser = jax.device_put(
       (train_split, heldout_split, library, normaliser), replicated)
 
-  state = init_state(network, optimizer, config, mesh)
   manager = checkpoint_manager(workdir, config)
+  state = init_state(network, optimizer, config, mesh, fresh=manager.latest_step() is None)
   if manager.latest_step() is not None:
     abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, state)
     state = manager.restore(manager.latest_step(), args=ocp.args.StandardRestore(abstract))

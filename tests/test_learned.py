@@ -64,9 +64,15 @@ def test_a_run_can_start_from_a_trained_model(smoke_run, tmp_path):
   with open(os.path.join(model_dir, train.LIBRARY_FILE), "rb") as a, \
        open(os.path.join(tmp_path, "finetune", train.LIBRARY_FILE), "rb") as b:
     assert a.read() == b.read()  # the primitive head's classes stay those it was trained on
+  other = tmp_path / "other"
+  other.mkdir()
+  (other / train.LIBRARY_FILE).write_bytes(b"another run's primitives")
+  with pytest.raises(ValueError, match="another run's primitives"):
+    train.train_and_evaluate(config, str(other), progress=False)
   config.model.d_model *= 2
   with pytest.raises(ValueError, match="model settings differ"):
-    train.train_and_evaluate(config, str(tmp_path / "other"), progress=False)
+    train.train_and_evaluate(config, str(tmp_path / "wider"), progress=False)
+  assert not (tmp_path / "wider").exists()  # refused before anything was written
 
 
 def test_ptdm_samples_of_different_primitives_differ(smoke_run):
