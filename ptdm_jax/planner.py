@@ -373,8 +373,8 @@ class Planner:
     trajs = trajs.replace(duration=np.where(checked, durations, 1.0).astype(np.float32))  # unused rows kept finite
     states = _states_of_rows(trajs, float(self.dt), buffer)
     reasons = self._collisions(scenes, states, counts)
-    states = np.asarray(jax.device_get(states), np.float64)
-    return [(states[i, :counts[i]], reasons[i] is None, reasons[i]) if checked[i] else
+    states = jax.device_get(states)  # float32; only each checked row's own states are widened to float64
+    return [(states[i, :counts[i]].astype(np.float64), reasons[i] is None, reasons[i]) if checked[i] else
             (None, False, "no candidate passed the optimiser's acceptance test") for i in range(len(counts))]
 
   def _confirm_runners_up(self, result: trajopt.Result, candidates: trajopt.Candidate,
