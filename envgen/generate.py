@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import concurrent.futures
 import dataclasses
 import itertools
 import json
@@ -138,6 +139,12 @@ class Engine:
                                                      jax.sharding.PartitionSpec("data"))
     self._device_chunk = jax.jit(_chunk_on_device, static_argnums=3)
     self.prefetch = devices[0].platform != "cpu" if config.prefetch is None else config.prefetch
+    # With prefetch, the device work is launched from a helper thread: XLA:GPU drives a program's while loops from
+    # the thread that launched it, so the call returns only once the planning is nearly done (H100, session 32:
+    # ~0.95 s of a Mixed chunk's 1.6 s went into the launch, and the referee waited behind it).
+    self._launcher = (concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="engine-launch") if self.prefetch
+                      else None)
+    self._launch_seconds = 0.0
     self.rejects = collections.Counter()
     # Wall time per stage: waiting for the device's planning (with prefetch, only what the host's work before it
     # did not cover), the host-driven referee (its device part queued behind the next chunk's planning).
@@ -154,15 +161,23 @@ class Engine:
     return self.finish(index, self.dispatch(index))
 
   def dispatch(self, index: int) -> dict:
-    """Starts chunk `index`'s device work and returns at once (JAX dispatches asynchronously)."""
+    """Starts chunk `index`'s device work and returns at once: its arrays (JAX dispatches asynchronously), or
+    with prefetch a future of them (see `_launcher`)."""
     keys = jax.device_put(chunk_keys(self.seed, index, self.config.batch), self._keys_sharding)
-    return self._device_chunk(*keys, self.family_config, self.config)
+    if self._launcher is not None:
+      return self._launcher.submit(self._device_chunk, *keys, self.family_config, self.config)
+    started = time.perf_counter()
+    pending = self._device_chunk(*keys, self.family_config, self.config)
+    self._launch_seconds = time.perf_counter() - started  # counted as planning by the `finish` right after
+    return pending
 
   def finish(self, index: int, pending: dict) -> data_lib.Shard:
     """Waits for `dispatch`'s device work of chunk `index`, referees it and returns its valid samples."""
     started = time.perf_counter()
-    out = jax.device_get(pending)
-    planning = time.perf_counter() - started  # the wait: less than the device's time where it overlapped the host's
+    out = jax.device_get(pending.result() if isinstance(pending, concurrent.futures.Future) else pending)
+    # The wait (less than the device's time where it overlapped the host's), and without prefetch the launch
+    planning = time.perf_counter() - started + self._launch_seconds
+    self._launch_seconds = 0.0
     self.seconds["planning"] += planning
     checked_before = self.referee_states["checked"]
     ok = out["problem_ok"].copy()

@@ -122,9 +122,11 @@ for step in "$@"; do
     # (MuJoCo prints its warp notice to stdout, which is the JSON here)
     profile) run "${PROFILE_TIMEOUT:-240}" bash -c "python3 results/tp_profile_s25/profile_tp.py --families $families \
                --num ${PROFILE_NUM:-8} | grep -v -i warp > results/tp_profile_gpu.json" ;;
+    # (the trace and HLO dumps, ~1.3 MiB, come back beside results.tgz rather than in it: the working tree a call
+    # carries, .whl/ included, must stay under 64 MiB)
     trace) run "${TRACE_TIMEOUT:-240}" python3 results/optimizer_trace_s28/trace_optimize.py --out /tmp/trace \
-             && mkdir -p results/optimizer_trace_gpu && cp /tmp/trace/summary.json /tmp/trace/optimize_hlo.txt.gz \
-             /tmp/trace/trace/plugins/profile/*/perfetto_trace.json.gz results/optimizer_trace_gpu/ ;;
+             && mkdir -p results/optimizer_trace_gpu && cp /tmp/trace/summary.json results/optimizer_trace_gpu/ \
+             && cp /tmp/trace/optimize_hlo.txt.gz /tmp/trace/trace/plugins/profile/*/perfetto_trace.json.gz "$out/" ;;
     benchmark) run "${BENCH_TIMEOUT:-400}" python3 -m experiments.benchmark --checkpoints /tmp/models ${BENCH_ARGS:-} ;;
   esac
   pack

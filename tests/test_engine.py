@@ -1,8 +1,10 @@
 """The data engine: its referee triage (which dense states MJX re-checks; host-side) and interrupted runs."""
 
+import concurrent.futures
 import dataclasses
 import json
 import os
+import threading
 
 import numpy as np
 import pytest
@@ -108,3 +110,16 @@ def test_the_next_chunk_is_planned_while_this_one_is_refereed(tmp_path, monkeypa
   else:
     assert events == [("dispatch", 0), ("finish", 0), ("dispatch", 2), ("finish", 2), ("dispatch", 3),
                       ("finish", 3)]
+
+
+@pytest.mark.parametrize("prefetch", [True, False])
+def test_prefetch_launches_the_device_work_from_a_helper_thread(monkeypatch, prefetch):
+  """A GPU launch returns only once its while loops are nearly done, so with prefetch the launch runs on a helper
+  thread and `dispatch` returns a future at once; without it, on the calling thread."""
+  engine = generate.Engine("cuboids", generate.EngineConfig(batch=4, prefetch=prefetch))
+  monkeypatch.setattr(engine, "_device_chunk", lambda *args: threading.current_thread().name)
+  pending = engine.dispatch(0)
+  if prefetch:
+    assert isinstance(pending, concurrent.futures.Future) and pending.result().startswith("engine-launch")
+  else:
+    assert pending == threading.current_thread().name
