@@ -140,44 +140,45 @@ class Engine:
     self._device_chunk = jax.jit(_chunk_on_device, static_argnums=3)
     self.prefetch = devices[0].platform != "cpu" if config.prefetch is None else config.prefetch
     # With prefetch, the device work is launched from a helper thread: XLA:GPU drives a program's while loops from
-    # the thread that launched it, so the call returns only once the planning is nearly done (H100, session 32:
-    # ~0.95 s of a Mixed chunk's 1.6 s went into the launch, and the referee waited behind it).
+    # the thread that launched it, so the call returns only once the planning is nearly done (H100, session 32: of
+    # a Mixed chunk's 1.6 s, ~0.95 s was neither the wait for the planning nor the referee, so it was the launch,
+    # and the referee could not overlap it). The helper thread does not inherit thread-local JAX settings
+    # (`jax.default_device`, `jax.enable_x64`, ...) made around `run`.
     self._launcher = (concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="engine-launch") if self.prefetch
                       else None)
-    self._launch_seconds = 0.0
+    self._launch_seconds = {}  # chunk index -> seconds its launch blocked the calling thread (prefetch off)
     self.rejects = collections.Counter()
-    # Wall time per stage: waiting for the device's planning (with prefetch, only what the host's work before it
-    # did not cover), the host-driven referee (its device part queued behind the next chunk's planning).
+    # Wall time per stage: the device's planning that the host waited for (its launch, without prefetch, and the
+    # wait for its results: with prefetch, only what the host's work before it did not cover), the host-driven
+    # referee (with prefetch its device work shares the GPU with the next chunk's planning).
     self.seconds = collections.Counter()
     # States of accepted trajectories, those the referee checked, and checked states it flagged although
     # their exact clearance was beyond the band (the states the triage trusts would be like these).
     self.referee_states = collections.Counter(in_trajectories=0, checked=0, flagged_beyond_band=0)
-    # Per chunk: stage seconds (as `seconds`: with prefetch, `referee_s` includes the next chunk's planning) and
-    # states checked; the first one includes compilation.
+    # Per chunk: stage seconds (as `seconds`) and states checked; the first one includes compilation.
     self.chunk_log = []
 
   def chunk(self, index: int) -> data_lib.Shard:
     """The valid samples of chunk `index` (deterministic in (seed, index))."""
     return self.finish(index, self.dispatch(index))
 
-  def dispatch(self, index: int) -> dict:
-    """Starts chunk `index`'s device work and returns at once: its arrays (JAX dispatches asynchronously), or
-    with prefetch a future of them (see `_launcher`)."""
+  def dispatch(self, index: int) -> dict | concurrent.futures.Future:
+    """Starts chunk `index`'s device work: returns its arrays (on a GPU, once the launch has run nearly the whole
+    planning; see `_launcher`), or with prefetch at once a future of them."""
     keys = jax.device_put(chunk_keys(self.seed, index, self.config.batch), self._keys_sharding)
     if self._launcher is not None:
       return self._launcher.submit(self._device_chunk, *keys, self.family_config, self.config)
     started = time.perf_counter()
     pending = self._device_chunk(*keys, self.family_config, self.config)
-    self._launch_seconds = time.perf_counter() - started  # counted as planning by the `finish` right after
+    self._launch_seconds[index] = time.perf_counter() - started  # counted as planning by its `finish`
     return pending
 
-  def finish(self, index: int, pending: dict) -> data_lib.Shard:
+  def finish(self, index: int, pending: dict | concurrent.futures.Future) -> data_lib.Shard:
     """Waits for `dispatch`'s device work of chunk `index`, referees it and returns its valid samples."""
     started = time.perf_counter()
     out = jax.device_get(pending.result() if isinstance(pending, concurrent.futures.Future) else pending)
     # The wait (less than the device's time where it overlapped the host's), and without prefetch the launch
-    planning = time.perf_counter() - started + self._launch_seconds
-    self._launch_seconds = 0.0
+    planning = time.perf_counter() - started + self._launch_seconds.pop(index, 0.0)
     self.seconds["planning"] += planning
     checked_before = self.referee_states["checked"]
     ok = out["problem_ok"].copy()
@@ -298,6 +299,12 @@ class Engine:
       except KeyboardInterrupt:
         print(f"interrupted with {total} valid samples", file=sys.stderr)
         stopped = "interrupted"
+      finally:
+        # Launches not yet begun are dropped; one already running on the helper thread cannot be stopped and
+        # finishes in the background (the process waits for it at exit).
+        for _, pending in queue:
+          if isinstance(pending, concurrent.futures.Future):
+            pending.cancel()
     elapsed = time.perf_counter() - started
     steady = time.perf_counter() - steady_began if steady_began is not None else 0.0
     summary = {"family": self.family, "worker": worker, "valid": total, "generated_now": made, "stopped": stopped,

@@ -5,6 +5,7 @@ import dataclasses
 import json
 import os
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -123,3 +124,21 @@ def test_prefetch_launches_the_device_work_from_a_helper_thread(monkeypatch, pre
     assert isinstance(pending, concurrent.futures.Future) and pending.result().startswith("engine-launch")
   else:
     assert pending == threading.current_thread().name
+
+
+def test_a_failed_launch_raises_in_finish_and_a_blocking_launch_counts_as_planning(monkeypatch):
+  """An error on the helper thread reaches the caller; without prefetch, the time a launch blocks (all of the
+  planning, on a GPU) is planning time."""
+  def fail(*args):
+    raise RuntimeError("out of device memory")
+
+  engine = generate.Engine("cuboids", generate.EngineConfig(batch=4, prefetch=True))
+  monkeypatch.setattr(engine, "_device_chunk", fail)
+  with pytest.raises(RuntimeError, match="out of device memory"):
+    engine.chunk(0)
+
+  engine = generate.Engine("cuboids", generate.EngineConfig(batch=4, prefetch=False))
+  monkeypatch.setattr(engine, "_device_chunk", lambda *args: time.sleep(0.05) or {})
+  with pytest.raises(KeyError):  # the planning is counted before the (here empty) results are read
+    engine.chunk(0)
+  assert engine.seconds["planning"] >= 0.05
