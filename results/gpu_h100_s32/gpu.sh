@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Session 32's GPU calls (run from the repository root on the GPU machine, carry [".whl"]), each issued as soon as
 # the last returns on the same warm machine (its /tmp survives between calls):
-#   data   Mixed expert data at batch 640, cap 140, seed 32, into /tmp/data_mixed, in four runs one after another
-#          that resume the same folder: --prefetch off, on, on --audit-every 32 (90 s each: the same-machine A/B
-#          of the engine's prefetch and audit step), then on until DEADLINE s after the start. (The audit run was
-#          refused at once: the folder records its triage settings, the audit step among them.)
+#   data   Mixed expert data at batch 640, cap 140, seed SEED (default 32), into /tmp/data_mixed: --prefetch off,
+#          on (90 s each, resuming one folder), on --audit-every 32 (90 s, a folder of its own: a folder keeps its
+#          triage settings), then on until DEADLINE s after the start: the same-machine A/B of the engine's
+#          prefetch and audit step. (Session 32 ran the audit run into the shared folder, which refused it.)
 #   bench  PTDM on 256 held-out Mixed problems: the Mixed model of this session against the Cuboids model it was
 #          fine-tuned from, same call (BENCH_NUM problems)
 # Training runs through experiments/gpu_session.sh (see results/gpu_h100_s32/README.md for the exact commands).
@@ -16,20 +16,22 @@ python3 -c "import jax, mujoco, mujoco.mjx, trimesh, ml_collections; print(jax._
   2>&1 | grep -v -i warp
 nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
 quiet() { tr '\r' '\n' | grep -v -i warp | grep -v '^\s*$'; }
-engine() {  # engine NAME SECONDS ARGS...: Mixed data into /tmp/data_mixed, summary to $OUT/engine_mixed_NAME.json
-  local name=$1 secs=$2; shift 2
+engine() {  # engine NAME SECONDS FOLDER ARGS...: Mixed data into FOLDER, summary to $OUT/engine_mixed_NAME.json
+  local name=$1 secs=$2 folder=$3; shift 3
   echo "### $(date -u +%T) engine $name ($secs s): $*"
-  timeout $(( secs + 150 )) python3 -m envgen.generate --config=mixed --num 10000000 --out /tmp/data_mixed \
-    --batch 640 --max-seconds "$secs" --max-iterations 140 --seed 32 --summary "$OUT/engine_mixed_$name.json" "$@" \
+  timeout $(( secs + 150 )) python3 -m envgen.generate --config=mixed --num 10000000 --out "$folder" \
+    --batch 640 --max-seconds "$secs" --max-iterations 140 --seed "${SEED:-32}" \
+    --summary "$OUT/engine_mixed_$name.json" "$@" \
     2>&1 | quiet | tail -3
 }
 case ${1:-} in
   data)
-    engine off 90 --prefetch off
-    engine on 90 --prefetch on
-    engine on_audit32 90 --prefetch on --audit-every 32
+    engine off 90 /tmp/data_mixed --prefetch off
+    engine on 90 /tmp/data_mixed --prefetch on
+    # its own folder: a folder keeps the audit step it was started with (session 32's run here was refused)
+    engine on_audit32 90 /tmp/data_mixed_audit32 --prefetch on --audit-every 32
     left=$(( ${DEADLINE:-555} - SECONDS - 45 ))
-    [ "$left" -gt 20 ] && engine on_rest "$left" --prefetch on
+    [ "$left" -gt 20 ] && engine on_rest "$left" /tmp/data_mixed --prefetch on
     python3 -m envgen.generate --config=mixed --num 1 --out /tmp/data_mixed --index-only 2>&1 | grep -v -i warp \
       | tee "$OUT/index_mixed.json" | grep '"samples"' ;;
   bench)
