@@ -99,14 +99,28 @@ def xla_options(options: dict | None = None) -> dict | None:
 
   XLA:CPU in jaxlib 0.10.2 with its fusion emitters makes MJX's body-tree kinematics exponentially slow in
   the tree depth (measured: a 7-link chain 0.18 s vs 0.5 ms per call for 16 states; this 10-deep robot
-  took ~0.5 s per state). The legacy CPU loop emitters do not, so they are chosen for the referee's jits.
-  `options` overrides ({} compiles with XLA's defaults).
+  took ~0.5 s per state). The legacy CPU loop emitters do not, so they are chosen for the referee's jits
+  where this XLA still has the option (jaxlib 0.11 dropped it). `options` overrides ({} compiles with XLA's
+  defaults).
   """
   if options is not None:
     return options or None
-  if jax.default_backend() == "cpu":
-    return {"xla_cpu_use_fusion_emitters": False}
+  if jax.default_backend() == "cpu" and _has_compile_option(*_LEGACY_CPU_EMITTERS):
+    return dict([_LEGACY_CPU_EMITTERS])
   return None
+
+
+_LEGACY_CPU_EMITTERS = ("xla_cpu_use_fusion_emitters", False)
+
+
+@functools.cache
+def _has_compile_option(name: str, value) -> bool:
+  """Whether the default backend's compiler accepts this option (unknown ones are an error at compile time)."""
+  try:
+    jax.jit(lambda x: x + 1).lower(1.0).compile({name: value})
+  except jax.errors.JaxRuntimeError:
+    return False
+  return True
 
 
 # -- prisms -------------------------------------------------------------------------------------------
