@@ -139,6 +139,15 @@ def test_contact_order_matches_the_driver(referee):
   np.testing.assert_array_equal(np.asarray(got[1]), expected[1])
 
 
+def test_cpu_compile_options_are_ones_this_xla_accepts():
+  # jaxlib 0.11 dropped the legacy-emitter option that 0.10 needs: an unknown option must not reach a compile.
+  assert not validate._has_compile_option("xla_no_such_option_for_this_test", True)
+  options = validate.xla_options()
+  assert options is None or all(validate._has_compile_option(*item) for item in options.items())
+  assert jax.jit(lambda x: 2 * x, compiler_options=options)(1.5) == 3.0
+  assert validate.xla_options({}) is None and validate.xla_options({"a": 1}) == {"a": 1}
+
+
 def test_prism_hull_is_the_circumscribed_polygon():
   topo = validate.prism_topology(32)
   info = validate.prism_info(topo, jnp.zeros(3), jnp.eye(3), jnp.float32(0.4), jnp.float32(0.1))

@@ -2,10 +2,13 @@
 # Session 33's GPU calls (run from the repository root on the GPU machine, carry [".whl"]), each issued as soon as
 # the last returns on the same warm machine (its /tmp survives between calls):
 #   data   the same-call A/B of the engine's threaded prefetch on Cuboids (batch 640, cap 140, seed 40, 90 s each
-#          with --prefetch off and on, folders of their own), then Indoor expert data (batch 320, cap 140, seed
-#          SEED, default 33, prefetch on) into /tmp/data_indoor until DEADLINE s after the start
+#          with --prefetch off and on, folders of their own), then FAMILY's expert data (default indoor, at batch
+#          320; mixed at 640; cap 140, seed SEED, default 33, prefetch on) into /tmp/data_FAMILY until DEADLINE s
+#          after the start (session 33 ran it with the defaults)
 #   bench  PTDM on BENCH_NUM held-out Indoor problems: the Indoor model of this session against the Mixed model it
 #          was fine-tuned from, same call
+#   batch  where a batch of PTDM queries spends its time: results/batch_rounds_s33/batch_profile.py on BATCH
+#          (default 128) held-out Mixed problems, the classical planner and PTDM's optimiser variants, same call
 # Training runs through experiments/gpu_session.sh (results/gpu_s33/README.md has the exact commands).
 set -u -o pipefail
 python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
@@ -27,9 +30,11 @@ case ${1:-} in
     engine cuboids off 90 /tmp/d_off --batch 640 --seed 40 --prefetch off
     engine cuboids on 90 /tmp/d_on --batch 640 --seed 40 --prefetch on
     left=$(( ${DEADLINE:-555} - SECONDS - 45 ))
-    [ "$left" -gt 20 ] && engine indoor on "$left" /tmp/data_indoor --batch 320 --seed "${SEED:-33}" --prefetch on
-    python3 -m envgen.generate --config=indoor --num 1 --out /tmp/data_indoor --index-only 2>&1 | grep -v -i warp \
-      | tee "$OUT/index_indoor.json" | grep '"samples"' ;;
+    family=${FAMILY:-indoor}; batch=640; [ "$family" = indoor ] && batch=320  # Indoor's grids are larger
+    [ "$left" -gt 20 ] && engine "$family" on "$left" "/tmp/data_$family" --batch $batch --seed "${SEED:-33}" \
+      --prefetch on
+    python3 -m envgen.generate --config="$family" --num 1 --out "/tmp/data_$family" --index-only 2>&1 \
+      | grep -v -i warp | tee "$OUT/index_$family.json" | grep '"samples"' | tail -1 ;;
   bench)
     # The benchmark finds a family's model as <checkpoints>/<family>: one folder per model under test.
     mkdir -p /tmp/ck_indoor /tmp/ck_mixed
@@ -40,6 +45,10 @@ case ${1:-} in
         --batch 128 --attempts 2 --sample-counts "" --sweep-problems 0 --checkpoints /tmp/ck_$m \
         --out "$OUT/bench_${m}_model" 2>&1 | quiet | tail -4
     done ;;
-  *) echo "usage: gpu.sh data|bench"; exit 2 ;;
+  batch)
+    timeout 540 python3 results/batch_rounds_s33/batch_profile.py --family mixed --batch "${BATCH:-128}" \
+      --planners "classical,ptdm:2,ptdm:2:survivor_groups=1,ptdm:2:survivors=0,ptdm:2:survivors=0+polish_iterations=0" \
+      --out "$OUT/batch" 2>&1 | quiet | tail -8 ;;
+  *) echo "usage: gpu.sh data|bench|batch"; exit 2 ;;
 esac
 ls -la "$OUT"
