@@ -22,6 +22,16 @@ from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 
 
+def make_planner(spec: str, family: str) -> planner_lib.Planner:
+  """The planner of a spec method[:attempts[:field=value+...]] (see the module's docstring)."""
+  method, attempts, overrides = (spec.split(":") + ["1", ""])[:3]
+  if method == "classical":
+    return planner_lib.Planner(method)
+  fields = dict(item.split("=") for item in overrides.split("+") if item)
+  trajopt_config = dataclasses.replace(planner_lib.LEARNED_TRAJOPT, **{k: int(v) for k, v in fields.items()})
+  return planner_lib.Planner(method, family=family, attempts=int(attempts), trajopt_config=trajopt_config)
+
+
 def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
   parser.add_argument("--family", default="mixed")
@@ -34,12 +44,7 @@ def main(argv=None) -> int:
   result = {"device": benchmarking.device_name(), "commit": benchmarking.SOURCE_COMMIT, "family": args.family,
             "batch": args.batch, "seed": heldout.HELDOUT_SEED, "planners": {}}
   for spec in args.planners.split(","):
-    method, attempts, overrides = (spec.split(":") + ["1", ""])[:3]
-    fields = dict(item.split("=") for item in overrides.split("+") if item)
-    trajopt_config = dataclasses.replace(planner_lib.LEARNED_TRAJOPT, **{k: int(v) for k, v in fields.items()})
-    kwargs = ({"family": args.family, "attempts": int(attempts), "trajopt_config": trajopt_config}
-              if method != "classical" else {})
-    planner = planner_lib.Planner(method, **kwargs)
+    planner = make_planner(spec, args.family)
     benchmarking.warm_up(planner, [problems])
     walls, outputs = [], None
     for _ in range(args.repeats):
