@@ -1,6 +1,6 @@
 """Fetch the Python 3.12 wheels the GPU machine lacks into .whl/, slimmed so that they travel with a device call.
 
-  python -m experiments.gpu_wheels            # -> .whl/ (git-ignored), ~19 MiB instead of 33
+  python -m experiments.gpu_wheels            # -> .whl/ (git-ignored), ~10 MiB instead of 33
 
 A device call carries at most 64 MiB: the tracked files (the shipped models among them) plus these wheels. The
 MuJoCo wheels spend about half their bytes on what a headless referee never loads: the interactive studio and its

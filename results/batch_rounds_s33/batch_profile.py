@@ -24,12 +24,13 @@ from ptdm_jax import planner as planner_lib
 
 def make_planner(spec: str, family: str) -> planner_lib.Planner:
   """The planner of a spec method[:attempts[:field=value+...]] (see the module's docstring)."""
-  method, attempts, overrides = (spec.split(":") + ["1", ""])[:3]
+  method, *rest = spec.split(":", 2)
+  attempts, overrides = (int(rest[0]) if rest else 1), (rest[1] if len(rest) > 1 else "")
   if method == "classical":
     return planner_lib.Planner(method)
   fields = dict(item.split("=") for item in overrides.split("+") if item)
   trajopt_config = dataclasses.replace(planner_lib.LEARNED_TRAJOPT, **{k: int(v) for k, v in fields.items()})
-  return planner_lib.Planner(method, family=family, attempts=int(attempts), trajopt_config=trajopt_config)
+  return planner_lib.Planner(method, family=family, attempts=attempts, trajopt_config=trajopt_config)
 
 
 def main(argv=None) -> int:
