@@ -346,8 +346,16 @@ def main(argv: list[str] | None = None) -> int:
                       help="stop after the chunk that ends past this many seconds (time-boxed run)")
   parser.add_argument("--summary", default=None, help="also write the run's summary JSON to this file")
   args = parser.parse_args(argv)
-  if args.index_only:
-    print(json.dumps(data_lib.write_index(args.out, {"family": args.config, "seed": args.seed}), indent=1))
+  if args.index_only:  # the folder's own settings where its runs recorded them (an index made without --seed said 0)
+    meta_path = os.path.join(args.out, "engine.json")
+    meta = {"family": args.config, "seed": args.seed}
+    if os.path.exists(meta_path):
+      with open(meta_path) as f:
+        recorded = json.load(f)
+      meta = {k: recorded[k] for k in meta}
+      if meta["family"] != args.config:
+        parser.error(f"--config={args.config}: {args.out} holds {meta['family']} data")
+    print(json.dumps(data_lib.write_index(args.out, meta), indent=1))
     return 0
   if args.distributed:
     jax.distributed.initialize()

@@ -3,8 +3,8 @@
   python -m experiments.gpu_wheels            # -> .whl/ (git-ignored), ~10 MiB instead of 33
 
 A device call carries at most 64 MiB: the tracked files (the shipped models among them) plus these wheels. The
-MuJoCo wheels spend about half their bytes on what a headless referee never loads: the interactive studio and its
-web client, the Filament renderer, and MJX's own test models. Those files are dropped from the archives (and from
+MuJoCo wheels spend ~70 % of their bytes on what a headless referee never loads: the interactive studio and its web
+client, the Filament renderer, and MJX's own test models. Those files are dropped from the archives (and from
 their RECORD, so that pip installs the rest as usual); `import mujoco, mujoco.mjx` and the engine need none of them.
 """
 
@@ -28,13 +28,18 @@ def slim(path: str) -> int:
       return 0
     names = {info.filename for info in kept}
     temp = path + ".tmp"
-    with zipfile.ZipFile(temp, "w", zipfile.ZIP_DEFLATED) as target:
-      for info in kept:
-        data = source.read(info)
-        if info.filename.endswith(".dist-info/RECORD"):
-          rows = [row for row in data.decode().splitlines() if row.split(",", 1)[0] in names]
-          data = ("\n".join(rows) + "\n").encode()
-        target.writestr(info, data)
+    try:
+      with zipfile.ZipFile(temp, "w") as target:
+        for info in kept:  # each entry keeps its own compression
+          data = source.read(info)
+          if info.filename.endswith(".dist-info/RECORD"):
+            rows = [row for row in data.decode().splitlines() if row.split(",", 1)[0] in names]
+            data = ("\n".join(rows) + "\n").encode()
+          target.writestr(info, data)
+    except BaseException:  # no half-written archive left beside the wheel
+      if os.path.exists(temp):
+        os.remove(temp)
+      raise
   os.replace(temp, path)
   return before - os.path.getsize(path)
 
@@ -50,8 +55,8 @@ def main(argv: list[str] | None = None) -> int:
     if name.startswith("mujoco") and name.endswith(".whl"):
       saved = slim(os.path.join(args.out, name))
       print(f"{name}: {saved / 2**20:.1f} MiB dropped")
-  total = sum(os.path.getsize(os.path.join(args.out, name)) for name in os.listdir(args.out))
-  print(f"{args.out}: {total / 2**20:.1f} MiB")
+  total = sum(os.path.getsize(os.path.join(args.out, name)) for name in os.listdir(args.out) if name.endswith(".whl"))
+  print(f"{args.out}: {total / 2**20:.1f} MiB of wheels")
   return 0
 
 

@@ -57,8 +57,9 @@ conaffinity ROBOT_BIT (robot-obstacle pairs only, none robot-robot or obstacle-o
 have contype BASE_BIT, which only obstacle spheres accept (base-box and base-cylinder go the convex route).
 Self-collision uses explicit <pair>s, which MJX collides whatever the bits.
 
-On CPU the referee's jits select XLA's legacy loop emitters (`xla_options`): with jaxlib 0.10.2's fusion
-emitters, MJX's body-tree kinematics becomes exponentially slow in the tree's depth.
+On CPU the referee's jits select XLA's legacy loop emitters where XLA still has the option (jaxlib < 0.11;
+`xla_options`): with jaxlib 0.10.2's fusion emitters, MJX's body-tree kinematics becomes exponentially slow in the
+tree's depth.
 """
 
 from __future__ import annotations
@@ -94,6 +95,9 @@ _PARK_SIZE = 0.01
 MIN_CHUNK, MAX_CHUNK = 64, 4096
 
 
+_LEGACY_CPU_EMITTERS = ("xla_cpu_use_fusion_emitters", False)
+
+
 def xla_options(options: dict | None = None) -> dict | None:
   """Compiler options for jitting MJX on the default backend (per jit, never process-wide).
 
@@ -108,9 +112,6 @@ def xla_options(options: dict | None = None) -> dict | None:
   if jax.default_backend() == "cpu" and _has_compile_option(*_LEGACY_CPU_EMITTERS):
     return dict([_LEGACY_CPU_EMITTERS])
   return None
-
-
-_LEGACY_CPU_EMITTERS = ("xla_cpu_use_fusion_emitters", False)
 
 
 @functools.cache

@@ -142,3 +142,14 @@ def test_a_failed_launch_raises_in_finish_and_a_blocking_launch_counts_as_planni
   with pytest.raises(KeyError):  # the planning is counted before the (here empty) results are read
     engine.chunk(0)
   assert engine.seconds["planning"] >= 0.05
+
+
+def test_index_only_keeps_the_folder_seed_and_refuses_another_family(tmp_path, capsys):
+  with open(tmp_path / "engine.json", "w") as f:
+    json.dump({"family": "indoor", "seed": 33, "batch": 320}, f)
+  assert generate.main(["--config=indoor", "--num", "1", "--out", str(tmp_path), "--index-only"]) == 0  # no --seed
+  with open(tmp_path / "index.json") as f:
+    assert json.load(f)["seed"] == 33
+  with pytest.raises(SystemExit):
+    generate.main(["--config=mixed", "--num", "1", "--out", str(tmp_path), "--index-only"])
+  assert "holds indoor data" in capsys.readouterr().err

@@ -19,7 +19,7 @@ def test_slim_drops_unused_files_and_their_record_rows(tmp_path):
   with zipfile.ZipFile(wheel) as z:
     kept = {name: z.read(name) for name in z.namelist()}
   assert set(kept) == {"mujoco/__init__.py", "mujoco/libmujoco.so", "mujoco-0.dist-info/RECORD"}
-  assert kept["mujoco/libmujoco.so"] == FILES["mujoco/libmujoco.so"]
+  assert all(kept[name] == FILES[name] for name in kept if not name.endswith("RECORD"))
   rows = [row.split(",")[0] for row in kept["mujoco-0.dist-info/RECORD"].decode().splitlines()]
   assert rows == ["mujoco/__init__.py", "mujoco/libmujoco.so", "mujoco-0.dist-info/RECORD"]
   assert gpu_wheels.slim(str(wheel)) == 0  # nothing left to drop: the file is not rewritten

@@ -19,6 +19,7 @@ collision-free state.
 
 import jax
 import jax.numpy as jnp
+import jaxlib
 import mujoco
 import numpy as np
 import pytest
@@ -144,6 +145,8 @@ def test_cpu_compile_options_are_ones_this_xla_accepts():
   assert not validate._has_compile_option("xla_no_such_option_for_this_test", True)
   options = validate.xla_options()
   assert options is None or all(validate._has_compile_option(*item) for item in options.items())
+  if jax.default_backend() == "cpu" and tuple(int(v) for v in jaxlib.__version__.split(".")[:2]) < (0, 11):
+    assert options == {"xla_cpu_use_fusion_emitters": False}  # where it exists, the option must not be lost
   assert jax.jit(lambda x: 2 * x, compiler_options=options)(1.5) == 3.0
   assert validate.xla_options({}) is None and validate.xla_options({"a": 1}) == {"a": 1}
 

@@ -3,10 +3,12 @@
   python results/batch_rounds_s33/batch_profile.py --family mixed --batch 32 --out DIR \
     --planners "classical,ptdm:2,ptdm:2:survivor_groups=1,ptdm:2:survivors=0"
 
-A planner is method[:attempts[:field=value+field=value...]], the fields overriding the learned planner's optimiser
-settings (`planner.LEARNED_TRAJOPT`). For each: the batch's median wall time over --repeats calls after a warm-up
-call that compiles, plans/s, successes (the planner's confirmed verdict), how many problems needed a second round,
-and the median of the problems' optimiser iterations.
+A planner is method[:attempts[:field=value+field=value...]], the fields (integers) overriding the learned planner's
+optimiser settings (`planner.LEARNED_TRAJOPT`); `classical` takes neither. For each: the batch's median wall time of
+`Planner.plan` over --repeats calls after a warm-up call that compiles, plans/s from it (the benchmark's
+`plans_per_s_batched` sums the planner's own per-problem times instead, which leave out the stacking of the batch),
+successes (the planner's confirmed verdict), how many problems needed a second round, and the median of the
+problems' optimiser iterations. The JSON is rewritten after each planner, so a run cut short keeps what it measured.
 """
 import argparse
 import dataclasses
@@ -27,6 +29,8 @@ def make_planner(spec: str, family: str) -> planner_lib.Planner:
   method, *rest = spec.split(":", 2)
   attempts, overrides = (int(rest[0]) if rest else 1), (rest[1] if len(rest) > 1 else "")
   if method == "classical":
+    if rest:
+      raise ValueError(f"{spec!r}: the classical planner takes no attempts or optimiser overrides")
     return planner_lib.Planner(method)
   fields = dict(item.split("=") for item in overrides.split("+") if item)
   trajopt_config = dataclasses.replace(planner_lib.LEARNED_TRAJOPT, **{k: int(v) for k, v in fields.items()})
@@ -38,12 +42,15 @@ def main(argv=None) -> int:
   parser.add_argument("--family", default="mixed")
   parser.add_argument("--batch", type=int, default=32)
   parser.add_argument("--repeats", type=int, default=3)
-  parser.add_argument("--planners", default="classical,ptdm:1,ptdm:2", help="method[:attempts], comma-separated")
+  parser.add_argument("--planners", default="classical,ptdm:1,ptdm:2",
+                      help="method[:attempts[:field=value+...]], comma-separated")
   parser.add_argument("--out", required=True)
   args = parser.parse_args(argv)
   problems = heldout.heldout_problems(args.family, args.batch)
   result = {"device": benchmarking.device_name(), "commit": benchmarking.SOURCE_COMMIT, "family": args.family,
             "batch": args.batch, "seed": heldout.HELDOUT_SEED, "planners": {}}
+  os.makedirs(args.out, exist_ok=True)
+  path = os.path.join(args.out, f"batch_{args.family}_{benchmarking.device_tag()}.json")
   for spec in args.planners.split(","):
     planner = make_planner(spec, args.family)
     benchmarking.warm_up(planner, [problems])
@@ -59,10 +66,8 @@ def main(argv=None) -> int:
            "iterations_median": float(np.median([o.info["iterations"] for o in outputs]))}
     result["planners"][spec] = row
     print(spec, json.dumps(row), file=sys.stderr)
-  os.makedirs(args.out, exist_ok=True)
-  path = os.path.join(args.out, f"batch_{args.family}_{benchmarking.device_tag()}.json")
-  with open(path, "w") as f:
-    json.dump(result, f, indent=1)
+    with open(path, "w") as f:
+      json.dump(result, f, indent=1)
   print(f"wrote {path}", file=sys.stderr)
   return 0
 

@@ -2,9 +2,9 @@
 
   python results/batch_rounds_s33/single_variants.py --family mixed --num 30 --out DIR
 
-The variants plan problem by problem in turn (this VM's speed drifts within minutes), each compiled on the first
-problem's shapes before the timing; S.R. is the planner's confirmed verdict (every 0.01 s state), T.P. its own
-planning time, durations those of the problems every variant solved.
+The variants plan problem by problem in turn (this VM's speed drifts within minutes), each compiled for every
+capacity bucket among the problems before the timing; S.R. is the planner's confirmed verdict (every 0.01 s state),
+T.P. its own planning time, durations those of the problems every variant solved.
 """
 import argparse
 import json
