@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # How the GPU figures in results/ were produced: run from the repository root on the GPU machine,
-# with the wheels of mujoco, mujoco-mjx, trimesh, ml-collections (and their small dependencies) in .whl/.
+# with the wheels of mujoco, mujoco-mjx, trimesh, ml-collections (and their small dependencies) in .whl/
+# (`python -m experiments.gpu_wheels` fetches them, slimmed to what the referee loads).
 # Usage: bash experiments/gpu_session.sh STEP...
 #   foundation  throughput of scenes + grids, FK, referee (experiments.bench_foundation)
 #   network     PTDM inference latency/throughput and training samples/s (experiments.bench_network)
