@@ -13,7 +13,6 @@ problems' optimiser iterations. The JSON is rewritten after each planner, so a r
 import argparse
 import dataclasses
 import json
-import os
 import sys
 import time
 
@@ -47,10 +46,7 @@ def main(argv=None) -> int:
   parser.add_argument("--out", required=True)
   args = parser.parse_args(argv)
   problems = heldout.heldout_problems(args.family, args.batch)
-  result = {"device": benchmarking.device_name(), "commit": benchmarking.SOURCE_COMMIT, "family": args.family,
-            "batch": args.batch, "seed": heldout.HELDOUT_SEED, "planners": {}}
-  os.makedirs(args.out, exist_ok=True)
-  path = os.path.join(args.out, f"batch_{args.family}_{benchmarking.device_tag()}.json")
+  result = {"family": args.family, "batch": args.batch, "seed": heldout.HELDOUT_SEED, "planners": {}}
   for spec in args.planners.split(","):
     planner = make_planner(spec, args.family)
     benchmarking.warm_up(planner, [problems])
@@ -66,8 +62,7 @@ def main(argv=None) -> int:
            "iterations_median": float(np.median([o.info["iterations"] for o in outputs]))}
     result["planners"][spec] = row
     print(spec, json.dumps(row), file=sys.stderr)
-    with open(path, "w") as f:
-      json.dump(result, f, indent=1)
+    path = benchmarking.write_result(f"batch_{args.family}", result, args.out)
   print(f"wrote {path}", file=sys.stderr)
   return 0
 

@@ -39,8 +39,7 @@ def main(argv=None) -> int:
       rows[spec].append({"success": bool(o.success), "ms": o.plan_time_ms, "duration": o.duration_s})
     print(i, {spec: (r[-1]["success"], round(r[-1]["ms"])) for spec, r in rows.items()}, file=sys.stderr)
   solved_by_all = [all(rows[s][i]["success"] for s in specs) for i in range(len(problems))]
-  result = {"device": benchmarking.device_name(), "commit": benchmarking.SOURCE_COMMIT, "family": args.family,
-            "seed": heldout.HELDOUT_SEED, "problems": len(problems), "planners": {}}
+  result = {"family": args.family, "seed": heldout.HELDOUT_SEED, "problems": len(problems), "planners": {}}
   for spec, r in rows.items():
     result["planners"][spec] = {
         "success_rate": float(np.mean([x["success"] for x in r])),
@@ -51,11 +50,7 @@ def main(argv=None) -> int:
         "per_problem": r}
     summary = {k: v for k, v in result["planners"][spec].items() if k != "per_problem"}
     print(spec, json.dumps(summary), file=sys.stderr)
-  os.makedirs(args.out, exist_ok=True)
-  path = os.path.join(args.out, f"single_{args.family}_{benchmarking.device_tag()}.json")
-  with open(path, "w") as f:
-    json.dump(result, f, indent=1)
-  print(f"wrote {path}", file=sys.stderr)
+  print(f"wrote {benchmarking.write_result(f'single_{args.family}', result, args.out)}", file=sys.stderr)
   return 0
 
 
