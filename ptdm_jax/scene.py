@@ -138,6 +138,30 @@ def scene_sdf(scene: Scene, point: jax.Array) -> jax.Array:
   return jnp.min(jnp.concatenate(primitive_distances(scene, point)), initial=FAR)
 
 
+def slab_heights(slab_height: float) -> jax.Array:
+  """The four heights at which `base_sdf` bounds a tilted cylinder's planar distance."""
+  return jnp.linspace(0.0, slab_height, 4)
+
+
+def slab_members(scene: Scene, slab_height: float) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+  """Which primitives reach the slab z in [0, slab_height]: (boxes, spheres, the spheres' section radii, cylinders).
+
+  A sphere's cross-section nearest to its centre is a disc of radius sqrt(r^2 - dz^2); a tilted cylinder reaches
+  the slab where the lowest point of its end discs is below the top.
+  """
+  box_bottom = scene.box_center[:, 2] - 0.5 * scene.box_size[:, 2]
+  box_in_slab = scene.box_mask & (box_bottom < slab_height)
+  dz = scene.sphere_center[:, 2] - jnp.clip(scene.sphere_center[:, 2], 0.0, slab_height)
+  section_sq = scene.sphere_radius**2 - dz**2
+  sphere_in_slab = scene.sphere_mask & (section_sq > 0.0)
+  section_radius = jnp.sqrt(jnp.maximum(section_sq, 0.0))
+  axis_z = scene.cylinder_axis[:, 2]
+  lowest = (scene.cylinder_center[:, 2] - 0.5 * scene.cylinder_height * jnp.abs(axis_z)
+            - scene.cylinder_radius * jnp.sqrt(jnp.maximum(1.0 - axis_z**2, 0.0)))
+  cyl_in_slab = scene.cylinder_mask & (lowest < slab_height)
+  return box_in_slab, sphere_in_slab, section_radius, cyl_in_slab
+
+
 def base_sdf(scene: Scene, point_xy: jax.Array, slab_height: float) -> jax.Array:
   """Planar clearance field for the base: distance from `point_xy` to obstacles in the slab z in [0, slab_height].
 
@@ -145,30 +169,15 @@ def base_sdf(scene: Scene, point_xy: jax.Array, slab_height: float) -> jax.Array
   Exact for upright boxes and spheres (their cross-sections); for tilted cylinders it is the 3-D distance
   at four heights in the slab, a lower bound on the planar distance, so the field never overstates clearance.
   """
+  box_in_slab, sphere_in_slab, section_radius, cyl_in_slab = slab_members(scene, slab_height)
   # Boxes are upright (yaw only): their slab cross-section is the footprint rectangle.
-  box_bottom = scene.box_center[:, 2] - 0.5 * scene.box_size[:, 2]
-  box_in_slab = scene.box_mask & (box_bottom < slab_height)
   d_box = jax.vmap(geometry.rect_sdf, (None, 0, 0, 0))(
       point_xy, scene.box_center[:, :2], scene.box_size[:, :2], scene.box_yaw)
-
-  # Sphere: the cross-section nearest to its centre is a disc of radius sqrt(r^2 - dz^2).
-  dz = scene.sphere_center[:, 2] - jnp.clip(scene.sphere_center[:, 2], 0.0, slab_height)
-  section_sq = scene.sphere_radius**2 - dz**2
-  sphere_in_slab = scene.sphere_mask & (section_sq > 0.0)
-  section_radius = jnp.sqrt(jnp.maximum(section_sq, 0.0))
   d_sphere = geometry.safe_norm(point_xy[None] - scene.sphere_center[:, :2]) - section_radius
-
-  # Tilted cylinder: lowest point of its end discs decides whether it reaches the slab.
-  axis_z = scene.cylinder_axis[:, 2]
-  lowest = (scene.cylinder_center[:, 2] - 0.5 * scene.cylinder_height * jnp.abs(axis_z)
-            - scene.cylinder_radius * jnp.sqrt(jnp.maximum(1.0 - axis_z**2, 0.0)))
-  cyl_in_slab = scene.cylinder_mask & (lowest < slab_height)
-  heights = jnp.linspace(0.0, slab_height, 4)
-  points = jnp.concatenate([jnp.broadcast_to(point_xy, (4, 2)), heights[:, None]], axis=1)
+  points = jnp.concatenate([jnp.broadcast_to(point_xy, (4, 2)), slab_heights(slab_height)[:, None]], axis=1)
   d_cyl = jax.vmap(lambda p: jax.vmap(geometry.cylinder_sdf, (None, 0, 0, 0, 0))(
       p, scene.cylinder_center, scene.cylinder_axis, scene.cylinder_radius, scene.cylinder_height))(points)
   d_cyl = jnp.min(d_cyl, axis=0)
-
   return jnp.minimum(jnp.minimum(masked_min(d_box, box_in_slab), masked_min(d_sphere, sphere_in_slab)),
                      masked_min(d_cyl, cyl_in_slab))
 

@@ -77,18 +77,24 @@ def _column_terms(scene: scene_lib.Scene, xy: jax.Array) -> dict[str, jax.Array]
           "cyl_along": jnp.sum(cyl_d * scene.cylinder_axis[:, :2], axis=-1)}
 
 
+def _cylinder_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: jax.Array) -> jax.Array:
+  """(C, cylinders) exact distances at height `z` of every column: the axial offset is a column term plus a layer
+  term."""
+  dz = z - scene.cylinder_center[:, 2]
+  along = columns["cyl_along"] + dz * scene.cylinder_axis[:, 2]
+  radial_xy = columns["cyl_d"] - along[..., None] * scene.cylinder_axis[:, :2]
+  radial = jnp.sqrt(jnp.sum(radial_xy**2, axis=-1) + (dz - along * scene.cylinder_axis[:, 2])**2)
+  qr, qa = radial - scene.cylinder_radius, jnp.abs(along) - 0.5 * scene.cylinder_height
+  return jnp.sqrt(jnp.maximum(qr, 0.0)**2 + jnp.maximum(qa, 0.0)**2) + jnp.minimum(jnp.maximum(qr, qa), 0.0)
+
+
 def _layer_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: jax.Array) -> jax.Array:
   """(C,) exact scene distances at height `z` of every column, from the column terms."""
   qz = jnp.abs(z - scene.box_center[:, 2]) - 0.5 * scene.box_size[:, 2]
   d_box = jnp.sqrt(columns["box_out_sq"] + jnp.maximum(qz, 0.0)**2) + jnp.minimum(
       jnp.maximum(columns["box_max"], qz), 0.0)
   d_sphere = jnp.sqrt(columns["sphere_sq"] + (z - scene.sphere_center[:, 2])**2) - scene.sphere_radius
-  dz = z - scene.cylinder_center[:, 2]
-  along = columns["cyl_along"] + dz * scene.cylinder_axis[:, 2]
-  radial_xy = columns["cyl_d"] - along[..., None] * scene.cylinder_axis[:, :2]
-  radial = jnp.sqrt(jnp.sum(radial_xy**2, axis=-1) + (dz - along * scene.cylinder_axis[:, 2])**2)
-  qr, qa = radial - scene.cylinder_radius, jnp.abs(along) - 0.5 * scene.cylinder_height
-  d_cyl = (jnp.sqrt(jnp.maximum(qr, 0.0)**2 + jnp.maximum(qa, 0.0)**2) + jnp.minimum(jnp.maximum(qr, qa), 0.0))
+  d_cyl = _cylinder_distances(scene, columns, z)
   nearest = [scene_lib.masked_min(d, mask, axis=-1)
              for d, mask in ((d_box, scene.box_mask), (d_sphere, scene.sphere_mask), (d_cyl, scene.cylinder_mask))]
   return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2])
@@ -96,9 +102,18 @@ def _layer_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: j
 
 def _planar_grid(scene: scene_lib.Scene, bounds_min: jax.Array, shape: tuple[int, int], resolution,
                  slab_height: float) -> jax.Array:
-  """(nx, ny) `scene.base_sdf` over the slab z in [0, slab_height] at the cell centres."""
-  points = cell_centres(bounds_min, shape, resolution).reshape(-1, 2)
-  return jax.vmap(scene_lib.base_sdf, (None, 0, None))(scene, points, slab_height).reshape(shape)
+  """(nx, ny) `scene.base_sdf` over the slab z in [0, slab_height] at the cell centres, from the same column terms
+  as the 3-D grid (2.3x faster than `base_sdf` at every centre on Mixed scenes, CPU, session 34)."""
+  xy = cell_centres(bounds_min, shape, resolution).reshape(-1, 2)
+  columns = _column_terms(scene, xy)
+  box_in_slab, sphere_in_slab, section_radius, cyl_in_slab = scene_lib.slab_members(scene, slab_height)
+  d_box = jnp.sqrt(columns["box_out_sq"]) + jnp.minimum(columns["box_max"], 0.0)  # the footprint rectangle
+  d_sphere = jnp.sqrt(columns["sphere_sq"]) - section_radius
+  d_cyl = functools.reduce(jnp.minimum, [_cylinder_distances(scene, columns, z)
+                                         for z in scene_lib.slab_heights(slab_height)])
+  nearest = [scene_lib.masked_min(d, mask, axis=-1)
+             for d, mask in ((d_box, box_in_slab), (d_sphere, sphere_in_slab), (d_cyl, cyl_in_slab))]
+  return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2]).reshape(shape)
 
 
 def build_base_grid(scene: scene_lib.Scene, shape: tuple[int, int] = DEFAULT_SHAPE[:2],

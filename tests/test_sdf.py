@@ -99,6 +99,22 @@ def test_base_field_counts_only_obstacles_the_base_can_hit():
   np.testing.assert_allclose(sdf.lookup(grid, jnp.array([2.05, 0.05])), field([2.05, 0.05]), atol=1e-5)
 
 
+def test_base_grid_equals_the_planar_field_at_the_cell_centres():
+  """The grid's column-split construction against `scene.base_sdf` evaluated point by point (every 7th centre), on
+  a scene of each family (tilted cylinders, low spheres, floating boxes), also at the arm column's slab height."""
+  from envgen import families
+  planar = jax.jit(sdf._planar_grid, static_argnums=(2, 3, 4))
+  for seed, family in enumerate(("cuboids", "mixed", "indoor")):
+    scene = jax.jit(families.generate, static_argnums=1)(jax.random.key(seed), families.family_config(family))
+    grid = jax.jit(sdf.build_base_grid)(scene)
+    centres = sdf.cell_centres(scene.bounds_min[:2], grid.values.shape, sdf.DEFAULT_RESOLUTION).reshape(-1, 2)[::7]
+    for slab, values in ((robot_lib.DDMOMA.base_height, grid.values),
+                         (robot_lib.DDMOMA.column_top, planar(scene, scene.bounds_min[:2], grid.values.shape,
+                                                              sdf.DEFAULT_RESOLUTION, robot_lib.DDMOMA.column_top))):
+      exact = jax.jit(jax.vmap(scene_lib.base_sdf, (None, 0, None)), static_argnums=2)(scene, centres, slab)
+      np.testing.assert_allclose(values.reshape(-1)[::7], exact, atol=1e-5, err_msg=f"{family} at slab {slab}")
+
+
 def test_passage_grid_blocks_the_way_under_the_arm_column():
   # A box floating between the base's top (0.155 m) and the arm column's (0.49 m) clears the base cylinder but not
   # the spheres that no joint can move: the passage grid must not let the base under it, while the base grid (the
