@@ -4,8 +4,9 @@
 #   data   scenes + SDF grids at batch 1,024 (experiments.bench_foundation) and the planar grid's A/B
 #          (base_grid_ab.py: session 34's column-split construction against the pointwise one), then the Cuboids
 #          engine for 90 s (batch 640, cap 140, seed 40, prefetch on: the 500 valid/s target on one H100), then
-#          FAMILY's expert data (H100=0 skips the foundation and Cuboids runs) (default mixed, batch 640, or 320 for indoor; cap 140, seed SEED, default 34) into
-#          /tmp/data_FAMILY until DEADLINE s after the start
+#          FAMILY's expert data (default mixed, batch 640, or 320 for indoor; cap 140, seed SEED, default 34) into
+#          /tmp/data_FAMILY until DEADLINE s after the start. H100=0 (on an H200) skips the foundation and Cuboids
+#          runs, whose targets name an H100.
 #   more   FAMILY's expert data continued into /tmp/data_FAMILY (the engine resumes a folder) until DEADLINE
 #   bench  PTDM on BENCH_NUM held-out FAMILY problems: the model trained in this session (/tmp/models/FAMILY-recon)
 #          against the shipped one, then the classical planner, same call
