@@ -61,11 +61,14 @@ def main(argv=None) -> int:
   # every coordinate row is contiguous (wider stores). FK takes well under a millisecond, so more repeats.
   states = robot.random_states(jax.random.key(args.seed), args.fk_batch)
   result["fk_repeats"] = max(args.repeats, 20)
-  for key, out_axes in (("fk_states_per_s", 0), ("fk_states_per_s_batch_minor", 2)):
-    fk = jax.jit(jax.vmap(robot.sphere_centres, out_axes=out_axes))
+  variants = [("fk_states_per_s", 0, None), ("fk_states_per_s_batch_minor", 2, None)]
+  if jax.default_backend() == "gpu":  # FK as the planner's optimiser runs it there, and without its barriers
+    variants.append(("fk_states_per_s_no_barriers", 0, False))
+  for key, out_axes, materialise in variants:
+    centres = lambda s: robot.forward_kinematics(s, materialise_frames=materialise).sphere_centres
+    fk = jax.jit(jax.vmap(centres, out_axes=out_axes))
     result[key] = args.fk_batch / benchmarking.median_seconds(lambda: fk(states), repeats=result["fk_repeats"])
-  print(f"FK: {result['fk_states_per_s']:,.0f} states / s as (B, 12, 3), {result['fk_states_per_s_batch_minor']:,.0f}"
-        " as (12, 3, B)", file=sys.stderr)
+  print("FK: " + ", ".join(f"{result[key]:,.0f} states / s ({key})" for key, _, _ in variants), file=sys.stderr)
 
   result["referee_states_per_s"] = validate.benchmark_referee(args.referee_states, seed=args.seed,
                                                               repeats=args.repeats)
