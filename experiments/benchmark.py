@@ -53,13 +53,26 @@ def plan_all(planner, problems, desc: str) -> list:
           for p in tqdm(problems, desc=desc, unit="plan", file=sys.stderr, leave=False)]
 
 
-def diversity(method: planner_lib.LearnedMethod, problems, counts) -> dict:
+def shared_capacities(capacities: dict[str, tuple[int, int, int]], max_extra_slots: int) -> dict[str, tuple]:
+  """Each family's (boxes, spheres, cylinders) capacity, raised to the largest other one that holds it with at most
+  `max_extra_slots` more slots in all. A cold benchmark then compiles each method once for both families (on
+  this CPU ~2 minutes of compiles a family, session 34), where the padded slots cost a little planning time
+  (the grids are built over every slot: Cuboids at Indoor's (64, 4, 8) has 10 more than its own 66)."""
+  out = {}
+  for name, capacity in capacities.items():
+    holders = [c for c in capacities.values() if all(a >= b for a, b in zip(c, capacity))
+               and sum(c) - sum(capacity) <= max_extra_slots]  # `capacity` itself among them
+    out[name] = tuple(max(holders, key=sum))
+  return out
+
+
+def diversity(method: planner_lib.LearnedMethod, problems, counts, capacity: tuple[int, int, int]) -> dict:
   """Mean D.S. of the raw network paths per sample count. The first n of one draw of the most samples are the
   n-sample draw itself (tests/test_planner_learned.py), so the network compiles once, not once per count."""
   if not counts:
     return {}
   scenes = [p.scene for p in problems]
-  batch = scene_lib.pad_and_stack(scenes)
+  batch = scene_lib.pad_and_stack(scenes, capacity)
   prepared = planner_lib.prepare_batch(batch, np.stack([p.start for p in problems]).astype(np.float32),
                                        np.stack([p.goal for p in problems]).astype(np.float32))
   paths = method.sample_paths(prepared, max(counts))
@@ -156,6 +169,9 @@ def main(argv=None) -> int:
   parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep "
                       "(default: 20 on a GPU, 0 = no sweep on a CPU, where each count is another compile)")
   parser.add_argument("--batch", type=int, default=1, help="> 1: also measure plans/s at this batch size")
+  parser.add_argument("--max-shared-slots", type=int, default=16, help="pad a family's scenes to another "
+                      "family's capacity when that adds at most this many slots, so that the two share compiled "
+                      "programs (0: each family its own)")
   parser.add_argument("--checkpoints", default=None, help="folder of model folders (default: assets/checkpoints)")
   parser.add_argument("--out", default="results")
   parser.add_argument("--seed", type=int, default=heldout.HELDOUT_SEED)
@@ -175,10 +191,14 @@ def main(argv=None) -> int:
             "attempts": args.attempts, "batch": args.batch, "families": {}}
   # Classical first: P.R. divides by its durations.
   order = sorted(methods, key=lambda m: m != "classical")
-  for family in args.families.split(","):
-    problems = heldout.heldout_problems(family, num, args.seed)
-    # Every scene padded to the largest one's slots: each method compiles once per family, not once per size.
-    capacity = scene_lib.common_capacity([p.scene for p in problems])
+  problem_sets = {family: heldout.heldout_problems(family, num, args.seed) for family in args.families.split(",")}
+  # Every scene padded to the largest one's slots: each method compiles once per family, not once per size; and a
+  # family to another's slots where that costs few (programs shared across the two).
+  capacities = shared_capacities({family: scene_lib.common_capacity([p.scene for p in problems])
+                                  for family, problems in problem_sets.items()}, args.max_shared_slots)
+  result["capacities"] = {family: list(capacity) for family, capacity in capacities.items()}
+  for family, problems in problem_sets.items():
+    capacity = capacities[family]
     rows = result["families"].setdefault(family, {})
     for method in order:
       method_began = time.perf_counter()
@@ -192,7 +212,7 @@ def main(argv=None) -> int:
       if args.batch > 1:
         row["plans_per_s_batched"] = benchmarking.batched_rate(planner, problems, args.batch)
       if isinstance(planner.method, planner_lib.LearnedMethod) and not planner.fallback:  # once per network
-        row["diversity"] = {str(k): v for k, v in diversity(planner.method, problems, counts).items()}
+        row["diversity"] = {str(k): v for k, v in diversity(planner.method, problems, counts, capacity).items()}
         by_samples = {}
         for n in counts if sweep_problems else ():
           swept = make_planner(method, family, argparse.Namespace(**{**vars(args), "samples": n}), capacity)
