@@ -10,7 +10,7 @@ the scene, self-collision), untimed. T.P. is per query at batch 1, after compila
 optimisation included. P.R. is T.D. over the classical planner's T.D. on the problems both solved.
 D.S. is measured on the raw network paths for 2..6 samples; T.P. against the sample count on a subset.
 Writes results/benchmark_<device>.json and results/benchmark_<device>_*.png, and prints the table.
-Without a GPU the defaults finish in about 15 minutes.
+Without a GPU the defaults finish in about 12 minutes with a cold compilation cache (session 34: 12.4 min).
 """
 
 from __future__ import annotations
