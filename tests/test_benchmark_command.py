@@ -49,3 +49,11 @@ def test_a_bad_capacity_floor_is_refused():
     planner_lib.Planner("classical", min_capacity=(0, 1, 1))
   with pytest.raises(ValueError, match="min_capacity"):
     planner_lib.Planner("classical", min_capacity=(8, 1))
+
+
+def test_families_share_a_capacity_only_where_it_costs_few_slots():
+  capacities = {"cuboids": (64, 1, 1), "mixed": (16, 16, 32), "indoor": (64, 4, 8)}
+  assert benchmark.shared_capacities(capacities, 16) == {"cuboids": (64, 4, 8), "mixed": (16, 16, 32),
+                                                         "indoor": (64, 4, 8)}
+  assert benchmark.shared_capacities(capacities, 9) == capacities  # Indoor's is 10 slots more than Cuboids'
+  assert benchmark.shared_capacities(capacities, 0) == capacities
