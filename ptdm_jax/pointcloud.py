@@ -19,7 +19,9 @@ def sample_surface_points(scene: scene_lib.Scene, key: jax.Array, num_points: in
 
   Each point picks a primitive with probability proportional to its surface area, then a uniform point
   on it. Points outside the room bounds or lying on the floor (z ~ 0) are replaced by kept ones, so the
-  shape is fixed; an empty scene gives all points at the room's lower corner.
+  shape is fixed; an empty scene gives all points at the room's lower corner. The same scene padded to any
+  capacity gives the same points: a primitive is picked by inverse CDF over the slots' areas, to which empty
+  slots add nothing (a categorical draw's Gumbel noise per slot would change with their number).
   """
   nb, ns, nc = scene.capacity
   areas = jnp.concatenate([
@@ -30,7 +32,9 @@ def sample_surface_points(scene: scene_lib.Scene, key: jax.Array, num_points: in
   ])
   num_candidates = _OVERSAMPLE * num_points
   k_pick, k_surface = jax.random.split(key)
-  slot = jax.random.categorical(k_pick, jnp.log(areas + 1e-30), shape=(num_candidates,))
+  cumulative = jnp.cumsum(areas)
+  target = jax.random.uniform(k_pick, (num_candidates,)) * cumulative[-1]
+  slot = jnp.minimum(jnp.searchsorted(cumulative, target, side="right"), areas.shape[0] - 1)
   keys = jax.random.split(k_surface, num_candidates)
 
   def one(slot_index, k):

@@ -55,3 +55,12 @@ def test_task_frame_puts_the_goal_on_plus_x():
 def test_empty_scene_gives_fixed_shape():
   points = pointcloud.sample_surface_points(scene_lib.make_scene(), jax.random.key(0), 128)
   assert points.shape == (128, 3) and np.all(np.isfinite(points))
+
+
+def test_padding_does_not_change_the_points():
+  """The same scene at its own capacity and padded to a larger one (empty slots of every kind, as a batch or the
+  benchmark pads it) gives the same points."""
+  scene = _scene()
+  padded = scene_lib.pad_scene(scene, (16, 8, 32))
+  sample = jax.jit(pointcloud.sample_surface_points, static_argnums=2)
+  np.testing.assert_array_equal(sample(scene, jax.random.key(3), 512), sample(padded, jax.random.key(3), 512))
