@@ -7,6 +7,8 @@ Padded slots have mask False and never count as obstacles.
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -123,6 +125,11 @@ def masked_min(values: jax.Array, mask: jax.Array, axis: int | None = None) -> j
   return jnp.min(jnp.where(mask, values, FAR), axis=axis, initial=FAR)
 
 
+def nearest_of_kinds(pairs, axis: int | None = None) -> jax.Array:
+  """The least of `masked_min(distances, mask, axis)` over the (distances, mask) pair of each primitive kind."""
+  return functools.reduce(jnp.minimum, [masked_min(d, mask, axis) for d, mask in pairs])
+
+
 def primitive_distances(scene: Scene, point: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
   """Per-slot signed distances (boxes, spheres, cylinders) of one point; masked slots are FAR."""
   d_box = jax.vmap(geometry.box_sdf, (None, 0, 0, 0))(point, scene.box_center, scene.box_size, scene.box_yaw)
@@ -178,8 +185,7 @@ def base_sdf(scene: Scene, point_xy: jax.Array, slab_height: float) -> jax.Array
   d_cyl = jax.vmap(lambda p: jax.vmap(geometry.cylinder_sdf, (None, 0, 0, 0, 0))(
       p, scene.cylinder_center, scene.cylinder_axis, scene.cylinder_radius, scene.cylinder_height))(points)
   d_cyl = jnp.min(d_cyl, axis=0)
-  return jnp.minimum(jnp.minimum(masked_min(d_box, box_in_slab), masked_min(d_sphere, sphere_in_slab)),
-                     masked_min(d_cyl, cyl_in_slab))
+  return nearest_of_kinds(((d_box, box_in_slab), (d_sphere, sphere_in_slab), (d_cyl, cyl_in_slab)))
 
 
 _GROUPS = (("boxes", "box_mask", ("box_center", "box_size", "box_yaw")),

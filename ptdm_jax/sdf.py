@@ -95,9 +95,8 @@ def _layer_distances(scene: scene_lib.Scene, columns: dict[str, jax.Array], z: j
       jnp.maximum(columns["box_max"], qz), 0.0)
   d_sphere = jnp.sqrt(columns["sphere_sq"] + (z - scene.sphere_center[:, 2])**2) - scene.sphere_radius
   d_cyl = _cylinder_distances(scene, columns, z)
-  nearest = [scene_lib.masked_min(d, mask, axis=-1)
-             for d, mask in ((d_box, scene.box_mask), (d_sphere, scene.sphere_mask), (d_cyl, scene.cylinder_mask))]
-  return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2])
+  return scene_lib.nearest_of_kinds(
+      ((d_box, scene.box_mask), (d_sphere, scene.sphere_mask), (d_cyl, scene.cylinder_mask)), axis=-1)
 
 
 def _planar_grid(scene: scene_lib.Scene, bounds_min: jax.Array, shape: tuple[int, int], resolution,
@@ -111,9 +110,8 @@ def _planar_grid(scene: scene_lib.Scene, bounds_min: jax.Array, shape: tuple[int
   d_sphere = jnp.sqrt(columns["sphere_sq"]) - section_radius
   d_cyl = functools.reduce(jnp.minimum, [_cylinder_distances(scene, columns, z)
                                          for z in scene_lib.slab_heights(slab_height)])
-  nearest = [scene_lib.masked_min(d, mask, axis=-1)
-             for d, mask in ((d_box, box_in_slab), (d_sphere, sphere_in_slab), (d_cyl, cyl_in_slab))]
-  return jnp.minimum(jnp.minimum(nearest[0], nearest[1]), nearest[2]).reshape(shape)
+  return scene_lib.nearest_of_kinds(
+      ((d_box, box_in_slab), (d_sphere, sphere_in_slab), (d_cyl, cyl_in_slab)), axis=-1).reshape(shape)
 
 
 def build_base_grid(scene: scene_lib.Scene, shape: tuple[int, int] = DEFAULT_SHAPE[:2],
