@@ -115,7 +115,8 @@ def test_a_failed_plan_is_replanned_by_the_classical_fallback(ptdm_planner, monk
 def test_a_failed_plan_is_replanned_by_the_ompl_fallback(ptdm_planner, monkeypatch):
   """After a learned method, the OMPL fallback optimises its path with the classical planner's settings."""
   method = _every_round_fails(ptdm_planner.method, monkeypatch)
-  (easy,) = _plan(planner_lib.Planner(method, fallback="ompl"), [EASY])
+  # (a time limit well above what this easy problem needs: a loaded 2-core machine once ran out of the default 2 s)
+  (easy,) = _plan(planner_lib.Planner(method, fallback="ompl", fallback_time=20.0), [EASY])
   _check_plan(easy, EASY[0])
   assert easy.method == "ptdm" and easy.info["expert"] == "ompl"
 
