@@ -39,19 +39,13 @@ SHIPPED = 100  # problems per family in assets/heldout (~0.6 MB a family)
 SHIPPED_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "heldout")
 
 
-def _capacity(config) -> tuple[int, int, int]:
-  """The (boxes, spheres, cylinders) slots of the family's generated scenes (from shapes alone, no compile)."""
-  scene = jax.eval_shape(families.generate, jax.random.key(0), config)
-  return scene.box_mask.shape[0], scene.sphere_mask.shape[0], scene.cylinder_mask.shape[0]
-
-
 def heldout_problems(family: str, num: int, seed: int = HELDOUT_SEED, batch: int = 64,
                      shipped: bool = True) -> list[scene_io.Problem]:
   """The first `num` valid held-out problems of a family (one per scene), deterministic in (family, seed); their
   scenes padded canonically to the family's capacity (`scene.pad_scene`). With `shipped`, read from
   assets/heldout where that file holds them (the same problems: `tests/test_heldout.py`)."""
   config = families.family_config(family)
-  capacity = _capacity(config)
+  capacity = jax.eval_shape(families.generate, jax.random.key(0), config).capacity  # from shapes alone, no compile
   path = os.path.join(SHIPPED_DIR, f"{family}.jsonl")
   if shipped and seed == HELDOUT_SEED and num <= SHIPPED and os.path.isfile(path):
     problems = scene_io.read_problems(path, capacity=capacity, check=False)[:num]  # checked when drawn
