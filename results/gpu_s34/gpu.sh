@@ -6,7 +6,7 @@
 #          engine for 90 s (batch 640, cap 140, seed 40, prefetch on: the 500 valid/s target on one H100), then
 #          FAMILY's expert data (default mixed, batch 640, or 320 for indoor; cap 140, seed SEED, default 34) into
 #          /tmp/data_FAMILY until DEADLINE s after the start. H100=0 (on an H200) skips the foundation and Cuboids
-#          runs, whose targets name an H100.
+#          runs, whose targets name an H100; FOUNDATION=0 skips the foundation and the A/B (measured in session 34).
 #   more   FAMILY's expert data continued into /tmp/data_FAMILY (the engine resumes a folder) until DEADLINE
 #   bench  PTDM on BENCH_NUM held-out FAMILY problems: the model trained in this session (/tmp/models/FAMILY-recon)
 #          against the shipped one, then the classical planner, same call
@@ -38,14 +38,16 @@ family_data() {  # family_data NAME: FAMILY's data into /tmp/data_FAMILY until D
 }
 case ${1:-} in
   data)  # H100=0 (an H200) skips the foundation and Cuboids engine runs, whose targets name an H100
-    if [ "${H100:-1}" != 0 ]; then
+    if [ "${H100:-1}" != 0 ] && [ "${FOUNDATION:-1}" != 0 ]; then
       echo "### $(date -u +%T) foundation at batch 1024"
       timeout 240 python3 -m experiments.bench_foundation --scene-batch 1024 --referee-states 4096 --repeats 5 \
         2>&1 | quiet | tail -6
       cp results/foundation_*.json "$OUT/"
     fi
-    echo "### $(date -u +%T) planar grid A/B at batch 1024"
-    timeout 150 python3 results/gpu_s34/base_grid_ab.py --batch 1024 --out "$OUT" 2>&1 | quiet | tail -3
+    if [ "${FOUNDATION:-1}" != 0 ]; then
+      echo "### $(date -u +%T) planar grid A/B at batch 1024"
+      timeout 150 python3 results/gpu_s34/base_grid_ab.py --batch 1024 --out "$OUT" 2>&1 | quiet | tail -3
+    fi
     [ "${H100:-1}" != 0 ] && engine cuboids on 90 /tmp/d_on --batch 640 --seed 40 --prefetch on
     family_data data ;;
   more) family_data more ;;
