@@ -81,8 +81,11 @@ def test_ptdm_samples_of_different_primitives_differ(smoke_run):
   shard = data_lib.load_dataset(config.data.dir)
   scene = jax.tree.map(lambda x: jnp.asarray(x[0]), shard.scenes)
   start, goal = jnp.asarray(shard.start[0]), jnp.asarray(shard.goal[0])
-  inputs = features.task_inputs(scene, jax.random.key(0), start, goal, config.num_points)
-  paths = learned.sample_ptdm(model, inputs, start, goal, jax.random.key(1), 4)
+  # jitted as the planner runs it: op by op, the network took ~30 s of this CPU
+  sample = jax.jit(lambda scene, start, goal: learned.sample_ptdm(
+      model, features.task_inputs(scene, jax.random.key(0), start, goal, config.num_points), start, goal,
+      jax.random.key(1), 4))
+  paths = sample(scene, start, goal)
   assert paths.shape == (4, 64, 10) and np.all(np.isfinite(paths))
   gaps = [float(jnp.max(jnp.abs(paths[i] - paths[j]))) for i in range(4) for j in range(i)]
   assert min(gaps) > 1e-3
@@ -165,10 +168,11 @@ def test_expected_geometric_loss_by_hand():
 def test_kse_tokens_come_from_fk_with_true_headings():
   rng = np.random.default_rng(3)
   scene = scene_lib.make_scene(boxes=scene_lib.room_walls())
+  task_inputs = jax.jit(features.task_inputs, static_argnums=4)
   for _ in range(3):
     start = np.concatenate([rng.uniform(-3, 3, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-1, 1, 7)])
     goal = np.concatenate([rng.uniform(-3, 3, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-1, 1, 7)])
-    inputs = features.task_inputs(scene, jax.random.key(0), jnp.asarray(start), jnp.asarray(goal), 64)
+    inputs = task_inputs(scene, jax.random.key(0), jnp.asarray(start), jnp.asarray(goal), 64)
     alpha = np.arctan2(goal[1] - start[1], goal[0] - start[0])
     c, s = np.cos(-alpha), np.sin(-alpha)
     rotation = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])

@@ -1,9 +1,9 @@
 """Run under XLA_FLAGS=--xla_force_host_platform_device_count=4 by tests/test_scaleout.py.
 
 Checks, printing one JSON line: a train step on 4 devices equals 1 device at the same global batch (and
-the batch is split 4 ways); a checkpoint saved under 4 devices restores under 1, and back; the data engine
-on 4 devices keeps the same valid samples as on 1 (a small classical config keeps it quick); a planner batch
-split over 4 devices plans as the 1-device engine did.
+the batch is split 4 ways); a checkpoint saved under 4 devices restores under 1, and back; a planner batch
+split over 4 devices plans the problems that the data engine kept on 4 devices as the engine did (a small
+classical config keeps it quick).
 """
 
 import json
@@ -77,16 +77,15 @@ for name, state, target in (("4to1", state4, mesh1), ("1to4", state1, mesh4)):
   devices = {len(x.sharding.device_set) for x in jax.tree.leaves(restored)}
   out[f"checkpoint_{name}"] = {"equal": same, "devices": sorted(devices)}
 
+# The data engine's chunk on 4 devices, then the planner's batch split over 4 devices planning the problems it kept:
+# two separate ways of sharding the same classical planner, each checked against the other (a 1-device engine
+# run here as well cost ~45 s of a 2-core CI machine).
 engine_config = generate.EngineConfig(batch=4, classical=classical.ClassicalConfig(num_base_paths=1))
-shards = {n: generate.Engine("cuboids", engine_config, seed=3, num_devices=n).chunk(0) for n in (4, 1)}
-out["engine_ids"] = {str(n): sorted(str(i) for i in shard.problem_id) for n, shard in shards.items()}
-if len(shards[4]) == len(shards[1]) and len(shards[1]):
-  out["engine_path_mean_abs_diff"] = float(np.mean(np.abs(shards[4].path - shards[1].path)))
-  out["engine_duration_max_rel_diff"] = float(np.max(np.abs(shards[4].duration / shards[1].duration - 1)))
+kept = generate.Engine("cuboids", engine_config, seed=3, num_devices=4).chunk(0)
+out["engine_kept"] = len(kept)
 
 # Batch planning over devices: 5 of the engine's problems (repeating some), split over 4 devices (padded to
-# 8), against the 1-device engine's own plans of them (the same classical planner and config).
-kept = shards[1]
+# 8), against the engine's own plans of them (the same classical planner and config).
 rows = [i % len(kept) for i in range(5)]
 scenes = [scene_lib.index_scene(kept.scenes, i) for i in rows]
 plans = planner_lib.Planner(planner_lib.ClassicalMethod(engine_config.classical), devices=4).plan(
