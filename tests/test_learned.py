@@ -81,11 +81,12 @@ def test_ptdm_samples_of_different_primitives_differ(smoke_run):
   shard = data_lib.load_dataset(config.data.dir)
   scene = jax.tree.map(lambda x: jnp.asarray(x[0]), shard.scenes)
   start, goal = jnp.asarray(shard.start[0]), jnp.asarray(shard.goal[0])
-  # jitted as the planner runs it: op by op, the network took ~30 s of this CPU
-  sample = jax.jit(lambda scene, start, goal: learned.sample_ptdm(
+  # jitted as the planner runs it, the model an argument rather than baked-in constants: op by op, the network
+  # took ~30 s of this CPU
+  sample = jax.jit(lambda model, scene, start, goal: learned.sample_ptdm(
       model, features.task_inputs(scene, jax.random.key(0), start, goal, config.num_points), start, goal,
       jax.random.key(1), 4))
-  paths = sample(scene, start, goal)
+  paths = sample(model, scene, start, goal)
   assert paths.shape == (4, 64, 10) and np.all(np.isfinite(paths))
   gaps = [float(jnp.max(jnp.abs(paths[i] - paths[j]))) for i in range(4) for j in range(i)]
   assert min(gaps) > 1e-3

@@ -1,3 +1,7 @@
+"""Old against new prune_ab.py outputs: S.R., T.P., and T.D. over the problems both solved.
+
+  python results/prune_end_s35/compare.py OLD.json NEW.json
+"""
 import json, sys, numpy as np
 load=lambda f: json.loads(''.join(l for l in open(f) if 'warp' not in l.lower()))
 a=load(sys.argv[1]); b=load(sys.argv[2])
