@@ -236,6 +236,31 @@ def test_cost_gradients():
   check_grads(g, (params.log_duration,), order=1, modes=["rev"], atol=0.05, rtol=0.05, eps=1e-3)
 
 
+@pytest.mark.parametrize("pairs", [0, 1, 4, 10])
+def test_lbfgs_direction_is_the_bfgs_inverse_hessian_times_the_gradient(pairs):
+  """Against the BFGS update H <- (I - rho s y^T) H (I - rho y s^T) + rho s s^T from H0 = gamma I, oldest pair
+  first, in float64; slot 0 is the newest pair and the unused slots are zero, as in the optimiser's memory."""
+  rng = np.random.default_rng(pairs)
+  dim, memory = 40, 10
+  a = rng.normal(size=(dim, dim))
+  hessian = a @ a.T / dim + np.eye(dim)  # curvature pairs of a convex quadratic: s . y > 0
+  s = np.zeros((memory, dim)); y = np.zeros((memory, dim)); rho = np.zeros(memory)
+  for k in range(pairs):
+    s[k] = rng.normal(size=dim)
+    y[k] = hessian @ s[k]
+    rho[k] = 1.0 / (s[k] @ y[k])
+  grad = rng.normal(size=dim)
+  if pairs:
+    h = np.eye(dim) * (s[0] @ y[0]) / (y[0] @ y[0])
+    for k in reversed(range(pairs)):
+      left = np.eye(dim) - rho[k] * np.outer(s[k], y[k])
+      h = left @ h @ left.T + rho[k] * np.outer(s[k], s[k])
+  else:  # no memory: steepest descent, at most unit length
+    h = np.eye(dim) * min(1.0, 1.0 / np.linalg.norm(grad))
+  direction = trajopt._lbfgs_direction(*(jnp.asarray(v, jnp.float32) for v in (grad, s, y, rho)))
+  np.testing.assert_allclose(np.asarray(direction), -h @ grad, rtol=1e-4, atol=1e-4 * np.linalg.norm(h @ grad))
+
+
 @pytest.mark.parametrize("x", [-1.0, 0.0, 0.01, 0.02, 0.5])
 def test_smooth_relu_is_c2_with_finite_gradients(x):
   w = 0.02
