@@ -45,6 +45,38 @@ def two_loop(grad, s, y, rho):
   return -r
 
 
+def compact_unrolled(grad, s, y, rho):
+  """The compact form with its two triangular solves written out as scalar substitutions (no solver call): on the
+  H200 the solver's cuBLAS trsv kernels left the device idle between them (session 37)."""
+  m = s.shape[0]
+  pairs = jnp.concatenate([s[::-1], y[::-1]])
+  gram, projection = pairs @ pairs.T, pairs @ grad
+  s_y, y_y, s_g, y_g = gram[:m, m:], gram[m:, m:], projection[:m], projection[m:]
+  filled = rho[::-1] > 0.0
+  r = jnp.triu(s_y) + jnp.diag(jnp.where(filled, 0.0, 1.0))
+  first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.linalg.norm(grad), 1e-12))
+  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * jnp.dot(y[0], y[0]) + 1e-30), first)
+  u = [None] * m
+  for i in reversed(range(m)):  # R u = S^T g
+    acc = s_g[i]
+    for j in range(i + 1, m):
+      acc = acc - r[i, j] * u[j]
+    u[i] = acc / r[i, i]
+  u = jnp.stack(u)
+  rhs = jnp.diagonal(s_y) * u + gamma * (y_y @ u - y_g)
+  p = [None] * m
+  for i in range(m):  # R^T p = rhs
+    acc = rhs[i]
+    for j in range(i):
+      acc = acc - r[j, i] * p[j]
+    p[i] = acc / r[i, i]
+  p = jnp.stack(p)
+  return -(gamma * (grad - pairs[m:].T @ u) + pairs[:m].T @ p)
+
+
+FORMS = {"two_loop": two_loop, "compact": compact, "compact_unrolled": compact_unrolled}
+
+
 def optimize_timing(repeats: int = 7) -> dict:
   planner = planner_lib.Planner("ptdm", checkpoint=planner_lib.shipped_checkpoint("ptdm", "cuboids"), num_samples=5)
   method = planner.method
@@ -98,18 +130,20 @@ def main():
   parser.add_argument("--family", default="mixed")
   parser.add_argument("--num", type=int, default=50)
   parser.add_argument("--methods", default="ptdm,classical")
+  parser.add_argument("--forms", default="two_loop,compact")
   parser.add_argument("--out", required=True)
   args = parser.parse_args()
   os.makedirs(args.out, exist_ok=True)
   report = {"device": benchmarking.device_name(), "commit": benchmarking._source_commit(), "jax": jax.__version__,
             "seed": heldout.HELDOUT_SEED, "family": args.family, "forms": {}}
-  for name, form in (("two_loop", two_loop), ("compact", compact)):
+  for name in args.forms.split(","):
+    form = FORMS[name]
     jax.clear_caches()
     trajopt._lbfgs_direction = form  # read when `_search_step` is traced
     t0 = time.perf_counter()
     entry = {"optimize": optimize_timing()}
     print(name, json.dumps(entry["optimize"])[:400], file=sys.stderr, flush=True)
-    for method in args.methods.split(","):
+    for method in filter(None, args.methods.split(",")):
       entry[method] = planner_rows(method, args.family, args.num)
       print(name, method, {k: v for k, v in entry[method].items() if k != "rows"}, file=sys.stderr, flush=True)
     entry["seconds"] = time.perf_counter() - t0
