@@ -136,7 +136,7 @@ def main():
   os.makedirs(args.out, exist_ok=True)
   report = {"device": benchmarking.device_name(), "commit": benchmarking._source_commit(), "jax": jax.__version__,
             "seed": heldout.HELDOUT_SEED, "family": args.family, "forms": {}}
-  for name in args.forms.split(","):
+  for turn, name in enumerate(args.forms.split(",")):
     form = FORMS[name]
     jax.clear_caches()
     trajopt._lbfgs_direction = form  # read when `_search_step` is traced
@@ -147,7 +147,7 @@ def main():
       entry[method] = planner_rows(method, args.family, args.num)
       print(name, method, {k: v for k, v in entry[method].items() if k != "rows"}, file=sys.stderr, flush=True)
     entry["seconds"] = time.perf_counter() - t0
-    report["forms"][name] = entry
+    report["forms"][name if name not in report["forms"] else f"{name}_{turn}"] = entry
     json.dump(report, open(os.path.join(args.out, "ab.json"), "w"), indent=1)
 
 

@@ -39,7 +39,7 @@ case ${1:-} in
     rm -f "$OUT"/model_{cuboids,cuboids-ddpm,indoor,mixed}.tgz "$OUT/jax_cache.tgz" ;;
   lbfgs)
     timeout 560 python3 results/compact_lbfgs_s37/gpu_ab.py --family "${FAMILY:-mixed}" --num "${NUM:-50}" \
-      --forms "${FORMS:-two_loop,compact}" --methods "${METHODS:-ptdm,classical}" --out "$OUT" 2>&1 | grep -v -i warp | tail -12 ;;
+      --forms "${FORMS:-two_loop,compact}" --methods "${METHODS-ptdm,classical}" --out "$OUT" 2>&1 | grep -v -i warp | tail -12 ;;
   *) echo "usage: gpu.sh data|train|lbfgs"; exit 2 ;;
 esac
 ls -la "$OUT"
