@@ -380,27 +380,17 @@ class _Progress(NamedTuple):
 
 
 def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
-  """-H grad for the L-BFGS inverse Hessian H in its compact form (Byrd, Nocedal and Schnabel 1994); with no memory,
-  steepest descent capped to unit length.
-
-  The two-loop recursion computes the same direction through 2m dot products, each waiting on the last: on a GPU,
-  2m small kernels one after another (20 of an iteration's 64 in session 30's H100 trace). Here the memory's Gram
-  matrix and its products with the gradient are two matrix products, then two m x m triangular solves.
-  """
-  m = s.shape[0]
-  pairs = jnp.concatenate([s[::-1], y[::-1]])  # (2m, D): the oldest pair first, as the compact form orders them
-  gram, projection = pairs @ pairs.T, pairs @ grad
-  s_y, y_y, s_g, y_g = gram[:m, m:], gram[m:, m:], projection[:m], projection[m:]
-  filled = rho[::-1] > 0.0
-  # R: the upper triangle of S^T Y; an empty slot (zero s and y) gets a unit diagonal and so contributes nothing.
-  r = jnp.triu(s_y) + jnp.diag(jnp.where(filled, 0.0, 1.0))
+  """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length."""
+  q, alphas = grad, []
+  for k in range(s.shape[0]):
+    alphas.append(rho[k] * jnp.dot(s[k], q))
+    q = q - alphas[-1] * y[k]
   first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.linalg.norm(grad), 1e-12))
   gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * jnp.dot(y[0], y[0]) + 1e-30), first)
-  solve = lambda rhs, transpose: jax.lax.linalg.triangular_solve(r, rhs[:, None], left_side=True, lower=False,
-                                                                 transpose_a=transpose)[:, 0]
-  u = solve(s_g, False)
-  p = solve(jnp.diagonal(s_y) * u + gamma * (y_y @ u - y_g), True)
-  return -(gamma * (grad - pairs[m:].T @ u) + pairs[:m].T @ p)
+  r = gamma * q
+  for k in reversed(range(s.shape[0])):
+    r = r + (alphas[k] - rho[k] * jnp.dot(y[k], r)) * s[k]
+  return -r
 
 
 def _search_step(search: _Search, value: jax.Array, grad: jax.Array, config: TrajOptConfig) -> _Search:

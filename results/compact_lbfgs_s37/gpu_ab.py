@@ -1,5 +1,7 @@
-"""The L-BFGS direction's two forms on a GPU, in one process: the two-loop recursion (before session 37) against
-the compact form (`trajopt._lbfgs_direction` since then). For each form, in turn:
+"""The L-BFGS direction's forms on a GPU, in one process: the two-loop recursion (`trajopt._lbfgs_direction`) against
+the compact form, with its triangular solves by the solver (`compact`) or written out (`compact_unrolled`). The
+script swaps the form in before anything is traced (session 37's A/B; the compact form measured slower on an H200
+and was not kept). For each form, in turn:
   - one PTDM query's `optimize` (shipped Cuboids model, held-out problem 2, 5 samples): median of 7 runs, us per
     iteration, and device kernels per iteration from a profiler trace (optimizer_trace_s28's summary);
   - PTDM (5 samples, 2 rounds) and the classical planner at batch 1 on held-out problems 0..NUM-1 of FAMILY:
@@ -28,53 +30,47 @@ _spec = importlib.util.spec_from_file_location("trace_optimize", _trace_path)
 trace_optimize = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(trace_optimize)
 
-compact = trajopt._lbfgs_direction
+two_loop = trajopt._lbfgs_direction
 
 
-def two_loop(grad, s, y, rho):
-  """The direction as computed before session 37 (2m dependent dot products)."""
-  q, alphas = grad, []
-  for k in range(s.shape[0]):
-    alphas.append(rho[k] * jnp.dot(s[k], q))
-    q = q - alphas[-1] * y[k]
-  first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.linalg.norm(grad), 1e-12))
-  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * jnp.dot(y[0], y[0]) + 1e-30), first)
-  r = gamma * q
-  for k in reversed(range(s.shape[0])):
-    r = r + (alphas[k] - rho[k] * jnp.dot(y[k], r)) * s[k]
-  return -r
+def solver_solve(r, rhs, transpose):
+  """R x = rhs (R^T x = rhs with `transpose`) for upper-triangular R, by the triangular solver (cuBLAS trsv on a GPU)."""
+  return jax.lax.linalg.triangular_solve(r, rhs[:, None], left_side=True, lower=False, transpose_a=transpose)[:, 0]
 
 
-def compact_unrolled(grad, s, y, rho):
-  """The compact form with its two triangular solves written out as scalar substitutions (no solver call): on the
-  H200 the solver's cuBLAS trsv kernels left the device idle between them (session 37)."""
-  m = s.shape[0]
-  pairs = jnp.concatenate([s[::-1], y[::-1]])
-  gram, projection = pairs @ pairs.T, pairs @ grad
-  s_y, y_y, s_g, y_g = gram[:m, m:], gram[m:, m:], projection[:m], projection[m:]
-  filled = rho[::-1] > 0.0
-  r = jnp.triu(s_y) + jnp.diag(jnp.where(filled, 0.0, 1.0))
-  first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.linalg.norm(grad), 1e-12))
-  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * jnp.dot(y[0], y[0]) + 1e-30), first)
-  u = [None] * m
-  for i in reversed(range(m)):  # R u = S^T g
-    acc = s_g[i]
-    for j in range(i + 1, m):
-      acc = acc - r[i, j] * u[j]
-    u[i] = acc / r[i, i]
-  u = jnp.stack(u)
-  rhs = jnp.diagonal(s_y) * u + gamma * (y_y @ u - y_g)
-  p = [None] * m
-  for i in range(m):  # R^T p = rhs
+def substitution_solve(r, rhs, transpose):
+  """The same by back (forward, with `transpose`) substitution written out as scalar operations: no solver call."""
+  m = r.shape[0]
+  x = [None] * m
+  for i in (range(m) if transpose else reversed(range(m))):
     acc = rhs[i]
-    for j in range(i):
-      acc = acc - r[j, i] * p[j]
-    p[i] = acc / r[i, i]
-  p = jnp.stack(p)
-  return -(gamma * (grad - pairs[m:].T @ u) + pairs[:m].T @ p)
+    for j in (range(i) if transpose else range(i + 1, m)):
+      acc = acc - (r[j, i] if transpose else r[i, j]) * x[j]
+    x[i] = acc / r[i, i]
+  return jnp.stack(x)
 
 
-FORMS = {"two_loop": two_loop, "compact": compact, "compact_unrolled": compact_unrolled}
+def compact_form(solve):
+  """-H grad for the L-BFGS inverse Hessian H in its compact form (Byrd, Nocedal and Schnabel 1994): the memory's
+  Gram matrix and its products with the gradient as two matrix products, then two m x m triangular solves."""
+  def direction(grad, s, y, rho):
+    m = s.shape[0]
+    pairs = jnp.concatenate([s[::-1], y[::-1]])  # (2m, D): the oldest pair first, as the compact form orders them
+    gram, projection = pairs @ pairs.T, pairs @ grad
+    s_y, y_y, s_g, y_g = gram[:m, m:], gram[m:, m:], projection[:m], projection[m:]
+    filled = rho[::-1] > 0.0
+    # R: the upper triangle of S^T Y; an empty slot (zero s and y) gets a unit diagonal and so contributes nothing.
+    r = jnp.triu(s_y) + jnp.diag(jnp.where(filled, 0.0, 1.0))
+    first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.linalg.norm(grad), 1e-12))
+    gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * jnp.dot(y[0], y[0]) + 1e-30), first)
+    u = solve(r, s_g, False)
+    p = solve(r, jnp.diagonal(s_y) * u + gamma * (y_y @ u - y_g), True)
+    return -(gamma * (grad - pairs[m:].T @ u) + pairs[:m].T @ p)
+  return direction
+
+
+FORMS = {"two_loop": two_loop, "compact": compact_form(solver_solve),
+         "compact_unrolled": compact_form(substitution_solve)}
 
 
 def optimize_timing(repeats: int = 7) -> dict:

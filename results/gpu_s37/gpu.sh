@@ -8,9 +8,9 @@
 #          shipped Mixed model fine-tuned on it (experiments/gpu_session.sh train, the `recon` losses, batch 128,
 #          learning rate 1e-4: session 35's Indoor recipe) for what DEADLINE leaves after ~190 s of compiling,
 #          evaluation and export (at most 330 s); only the new model's tarball comes back
-#   lbfgs  the L-BFGS direction's two forms, two-loop against compact (results/compact_lbfgs_s37/gpu_ab.py): one
-#          query's optimiser timed and traced, then PTDM and the classical planner at batch 1 on NUM (default 50)
-#          held-out FAMILY (default mixed) problems, one form after the other in one process
+#   lbfgs  the L-BFGS direction's FORMS (default two_loop,compact; results/compact_lbfgs_s37/gpu_ab.py): for each,
+#          one query's optimiser timed and traced, then METHODS (default ptdm,classical; may be empty) at batch 1 on
+#          NUM (default 50) held-out FAMILY (default mixed) problems, one form after the other in one process
 set -u -o pipefail
 python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
