@@ -43,7 +43,8 @@ def make_planner(spec: str, family: str, args, min_capacity: tuple[int, int, int
   if method in planner_lib.LEARNED_METHODS:
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
-    kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts)
+    kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts,
+                   route_seeds=args.route_seeds)
   return planner_lib.Planner(method, **kwargs)
 
 
@@ -165,6 +166,8 @@ def main(argv=None) -> int:
   parser.add_argument("--samples", type=int, default=5, help="network samples per query (learned methods)")
   parser.add_argument("--attempts", type=int, default=1, help="rounds of samples per query (learned methods): "
                       "a failed round is retried with the next primitives, anchors or noise")
+  parser.add_argument("--route-seeds", action="store_true", help="learned methods: the classical planner's routes "
+                      "join the network's candidates in the first round (results/hybrid_seeds_s37)")
   parser.add_argument("--sample-counts", default="2,3,4,5,6", help="sample counts of the D.S./T.P. sweep")
   parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep "
                       "(default: 20 on a GPU, 0 = no sweep on a CPU, where each count is another compile)")
@@ -188,7 +191,7 @@ def main(argv=None) -> int:
 
   began = time.perf_counter()
   result = {"device": benchmarking.device_name(), "seed": args.seed, "num": num, "samples": args.samples,
-            "attempts": args.attempts, "batch": args.batch, "families": {}}
+            "attempts": args.attempts, "route_seeds": args.route_seeds, "batch": args.batch, "families": {}}
   # Classical first: P.R. divides by its durations.
   order = sorted(methods, key=lambda m: m != "classical")
   problem_sets = {family: heldout.heldout_problems(family, num, args.seed) for family in args.families.split(",")}

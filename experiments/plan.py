@@ -60,12 +60,15 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")
   parser.add_argument("--attempts", type=int, default=1, help="learned methods: rounds of samples per query (a "
                       "failed round is retried with the next primitives, anchors or noise)")
+  parser.add_argument("--route-seeds", action="store_true", help="learned methods: the classical planner's routes "
+                      "join the network's candidates in the first round (results/hybrid_seeds_s37)")
   args = parser.parse_args(argv)
   if args.batch_size < 1:
     parser.error("--batch-size must be >= 1")
   kwargs = {}
   if args.method in planner_lib.LEARNED_METHODS:
-    kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts)
+    kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts,
+                  route_seeds=args.route_seeds)
   entries = read_problem_lines(args.problems)
   # Plans are kept by line position, so repeated ids do not overwrite each other.
   good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]

@@ -145,8 +145,10 @@ class ClassicalPlan(NamedTuple):
   routes: BasePaths
 
 
-def plan(problem: trajopt.PlanningProblem, config: ClassicalConfig = ClassicalConfig()) -> ClassicalPlan:
-  """Plans one problem: routes, arm seeds, one vmapped optimisation. Jit with `config` static; vmap over problems."""
+def route_candidates(problem: trajopt.PlanningProblem, config: ClassicalConfig = ClassicalConfig()):
+  """The optimiser's variables and candidates for every route with every arm seed (a route not found is an inactive
+  candidate), with the seeds and routes they come from: what `plan` optimises, and what a learned method may add to
+  its own candidates (`planner.LearnedMethod(route_seeds=True)`)."""
   robot = config.trajopt.robot
   routes = base_paths(sdf_lib.passage_grid(problem.base_grid, problem.scene, robot), problem.start[:2],
                       problem.goal[:2], config, robot)
@@ -161,6 +163,11 @@ def plan(problem: trajopt.PlanningProblem, config: ClassicalConfig = ClassicalCo
   seeds = jnp.stack(seeds)
   params, candidates = jax.vmap(trajopt.initial_guess, (0, None, None, 0))(
       seeds, problem, config.trajopt, jnp.stack(reverses))
-  candidates = candidates.replace(active=jnp.stack(active))
+  return params, candidates.replace(active=jnp.stack(active)), seeds, routes
+
+
+def plan(problem: trajopt.PlanningProblem, config: ClassicalConfig = ClassicalConfig()) -> ClassicalPlan:
+  """Plans one problem: routes, arm seeds, one vmapped optimisation. Jit with `config` static; vmap over problems."""
+  params, candidates, seeds, routes = route_candidates(problem, config)
   result = trajopt.optimize(problem, params, candidates, config.trajopt)
   return ClassicalPlan(result, candidates, seeds, routes)

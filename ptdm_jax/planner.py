@@ -174,11 +174,17 @@ class LearnedMethod(Method):
   With `attempts` > 1, a problem none of whose candidates passes is tried again with the next `num_samples`
   primitives by probability (ATDM: the next anchors by score; DDPM: fresh noise), up to `attempts` rounds in
   all: a failure costs more time, a success as much as before.
+
+  With `route_seeds`, the first round's candidates also include the classical planner's (every route with every
+  arm seed, `classical.route_candidates`), screened with the network's: on 100 held-out Mixed problems on a CPU,
+  98 solved in that round against 89 in two rounds without, the plans as long (results/hybrid_seeds_s37). Not
+  the paper's method; off by default.
   """
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
                num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int | None = None,
-               trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0, attempts: int = 1):
+               trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0, attempts: int = 1,
+               route_seeds: bool = False):
     sampler, encoder, mode = LEARNED_METHODS[name]
     checkpoint = checkpoint or shipped_checkpoint(name, family)
     self.name = name
@@ -192,7 +198,7 @@ class LearnedMethod(Method):
                        f"primitives; this model has {library_size}")
     self.sampler, self.num_samples, self.spacings, self.attempts = sampler, num_samples, tuple(spacings), attempts
     self.ddpm_steps = self.model_config.diffusion.ddpm_sample_steps if ddpm_steps is None else ddpm_steps
-    self.config, self.key = trajopt_config, jax.random.key(seed)
+    self.config, self.key, self.route_seeds = trajopt_config, jax.random.key(seed), route_seeds
     self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None, None))(
         model, problems, key, n, 0), static_argnums=3)
@@ -217,6 +223,11 @@ class LearnedMethod(Method):
     yaw, reverse = jax.vmap(classical.headings, (0, None, None))(seeds[..., :2], problem.start[2], problem.goal[2])
     params, candidates = jax.vmap(trajopt.initial_guess, (0, None, None, 0))(
         seeds.at[..., 2].set(yaw), problem, self.config, reverse)
+    if self.route_seeds:  # in every round, so that rounds share a program; active in the first only
+      route_params, routes, _, _ = classical.route_candidates(problem, classical.ClassicalConfig(trajopt=self.config))
+      routes = routes.replace(active=routes.active & (first == 0))
+      params, candidates = jax.tree.map(lambda a, b: jnp.concatenate([a, b]), (params, candidates),
+                                        (route_params, routes))
     return params, candidates
 
   def solve(self, problems, attempt=0):

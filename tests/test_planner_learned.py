@@ -81,6 +81,28 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
     planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=5, attempts=2)
 
 
+def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
+  """With `route_seeds`, the classical planner's 3 routes x 2 arm seeds follow the network's 3 x 2 candidates, active
+  where a route exists and in the first round only; the easy problem is solved and the enclosed one refused."""
+  planner = planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3, attempts=2, route_seeds=True,
+                                trajopt_config=FULL_DESCENT)
+  method, solve, rounds = planner.method, planner.method.solve, []
+
+  def recorded(problems, attempt=0):
+    result, candidates = solve(problems, attempt)
+    rounds.append((attempt, np.asarray(candidates.active)))
+    return result, candidates
+
+  monkeypatch.setattr(method, "solve", recorded)
+  easy, enclosed = _plan(planner, [EASY, ENCLOSED])
+  _check_plan(easy, EASY[0])
+  assert easy.info["attempt"] == 0 and not enclosed.success and enclosed.info["attempt"] == 1
+  (first, active), (second, later) = rounds
+  assert (first, second) == (0, 1) and active.shape == later.shape == (2, 12)
+  assert active[0, 6:].all() and not active[1, 6:].any()  # the enclosed goal has no base route
+  assert active[:, :6].all() and not later[:, 6:].any()
+
+
 def _every_round_fails(method, monkeypatch):
   """The method, its every round's verdict made a failure (its plans are still made)."""
   solve = method.solve
