@@ -44,7 +44,8 @@ def make_planner(spec: str, family: str, args, min_capacity: tuple[int, int, int
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
     kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts,
-                   route_seeds=args.route_seeds)
+                   route_seeds=args.route_seeds,
+                   spread=args.spread if planner_lib.LEARNED_METHODS[method][0] == "ptdm" else 0.0)
   return planner_lib.Planner(method, **kwargs)
 
 
@@ -82,7 +83,10 @@ def diversity(method: planner_lib.LearnedMethod, problems, counts, capacity: tup
 
 
 def row_of(problems, outputs, min_capacity) -> dict:
-  strict = np.array([benchmarking.strict_success(p, o, min_capacity) for p, o in zip(problems, outputs)])
+  # The referee checks every 0.01 s state: on a CPU it takes longer than the planning.
+  strict = np.array([benchmarking.strict_success(p, o, min_capacity) for p, o in
+                     tqdm(zip(problems, outputs), desc="referee", total=len(outputs), unit="plan", file=sys.stderr,
+                          leave=False)])
   times = np.array([o.plan_time_ms for o in outputs])
   durations = np.array([o.duration_s if s else np.nan for o, s in zip(outputs, strict)], dtype=float)
   return {"problems": len(outputs), "success_rate": float(np.mean(strict)),
@@ -168,6 +172,9 @@ def main(argv=None) -> int:
                       "a failed round is retried with the next primitives, anchors or noise")
   parser.add_argument("--route-seeds", action="store_true", help="learned methods: the classical planner's routes "
                       "join the network's candidates in the first round (results/hybrid_seeds_s37)")
+  parser.add_argument("--spread", type=float, default=0.0, help="PTDM's samplers: take primitives whose base paths "
+                      "lie at least this far apart (m, mean distance) before the next most probable "
+                      "(learned.spread_order)")
   parser.add_argument("--sample-counts", default="2,3,4,5,6", help="sample counts of the D.S./T.P. sweep")
   parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep "
                       "(default: 20 on a GPU, 0 = no sweep on a CPU, where each count is another compile)")
@@ -191,7 +198,8 @@ def main(argv=None) -> int:
 
   began = time.perf_counter()
   result = {"device": benchmarking.device_name(), "seed": args.seed, "num": num, "samples": args.samples,
-            "attempts": args.attempts, "route_seeds": args.route_seeds, "batch": args.batch, "families": {}}
+            "attempts": args.attempts, "route_seeds": args.route_seeds,
+            "spread": args.spread, "batch": args.batch, "families": {}}
   # Classical first: P.R. divides by its durations.
   order = sorted(methods, key=lambda m: m != "classical")
   problem_sets = {family: heldout.heldout_problems(family, num, args.seed) for family in args.families.split(",")}

@@ -62,13 +62,16 @@ def main(argv: list[str] | None = None) -> int:
                       "failed round is retried with the next primitives, anchors or noise)")
   parser.add_argument("--route-seeds", action="store_true", help="learned methods: the classical planner's routes "
                       "join the network's candidates in the first round (results/hybrid_seeds_s37)")
+  parser.add_argument("--spread", type=float, default=0.0, help="ptdm, ptdm-pspace, ptdm-attention: take primitives "
+                      "whose base paths lie at least this far apart (m, mean distance) before the next most "
+                      "probable (learned.spread_order)")
   args = parser.parse_args(argv)
   if args.batch_size < 1:
     parser.error("--batch-size must be >= 1")
   kwargs = {}
   if args.method in planner_lib.LEARNED_METHODS:
     kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts,
-                  route_seeds=args.route_seeds)
+                  route_seeds=args.route_seeds, spread=args.spread)
   entries = read_problem_lines(args.problems)
   # Plans are kept by line position, so repeated ids do not overwrite each other.
   good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]

@@ -59,13 +59,36 @@ def _to_world(model: LearnedModel, paths_standardised: jax.Array, start: jax.Arr
   return jax.vmap(primitives.unshoot, (0, None, None))(shot, start, goal)
 
 
+def spread_order(logits: jax.Array, base_paths: jax.Array, spread: float) -> jax.Array:
+  """(K,) primitive indices, greedily: the most probable primitive whose (64, 2) base path `base_paths[k]`
+  keeps a mean distance >= `spread` (m) from each one taken so far, or, when none does, the most probable left.
+  With spread 0 it is the order of probability; every prefix is itself such a greedy choice."""
+  num = logits.shape[0]
+  distance = jnp.mean(jnp.linalg.norm(base_paths[:, None] - base_paths[None], axis=-1), axis=-1)  # (K, K)
+
+  def take(carry, _):
+    taken, nearest = carry  # (K,) taken so far; distance of each primitive to the nearest taken one
+    free = ~taken
+    far = free & (nearest >= spread)
+    pick = jnp.argmax(jnp.where(jnp.where(jnp.any(far), far, free), logits, -jnp.inf))
+    return (taken.at[pick].set(True), jnp.minimum(nearest, distance[pick])), pick
+
+  _, order = jax.lax.scan(take, (jnp.zeros(num, bool), jnp.full(num, jnp.inf, base_paths.dtype)), None, length=num)
+  return order
+
+
 def sample_ptdm(model: LearnedModel, inputs: features.TaskInputs, start, goal, key, num_samples: int,
-                num_steps: int = 2, first: jax.Array | int = 0) -> jax.Array:
-  """(num_samples, 64, 10) paths: the primitives of probability ranks first, first + 1, ... (a retry takes
-  the next ones; `first` may be traced), each noised to the truncation step and denoised in `num_steps`
-  DDIM steps."""
+                num_steps: int = 2, first: jax.Array | int = 0, spread: float = 0.0) -> jax.Array:
+  """(num_samples, 64, 10) paths: the primitives of ranks first, first + 1, ... (a retry takes the next ones;
+  `first` may be traced), each noised to the truncation step and denoised in `num_steps` DDIM steps. The rank
+  is by probability, or with `spread` > 0 (m) by `spread_order` on the primitives' world-frame base paths."""
   condition, logits = encode(model, inputs)
-  top = jax.lax.dynamic_slice_in_dim(jax.lax.top_k(logits, logits.shape[-1])[1], first, num_samples)
+  if spread > 0:
+    world = jax.vmap(primitives.unshoot, (0, None, None))(model.library.paths, start, goal)
+    ranked = spread_order(logits, world[..., :2], spread)
+  else:
+    ranked = jax.lax.top_k(logits, logits.shape[-1])[1]
+  top = jax.lax.dynamic_slice_in_dim(ranked, first, num_samples)
   k_noise, k_chain = jax.random.split(key)
   noise = jax.random.normal(k_noise, (num_samples,) + model.library.paths.shape[1:])
   x_start = jax.vmap(diffusion.ptdm_start, (None, 0, None, 0))(

@@ -184,8 +184,10 @@ class LearnedMethod(Method):
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
                num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int | None = None,
                trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0, attempts: int = 1,
-               route_seeds: bool = False):
+               route_seeds: bool = False, spread: float = 0.0):
     sampler, encoder, mode = LEARNED_METHODS[name]
+    if spread < 0 or (spread and sampler != "ptdm"):
+      raise ValueError(f"spread: {spread} m must be >= 0, and > 0 only for PTDM's samplers (method {name!r})")
     checkpoint = checkpoint or shipped_checkpoint(name, family)
     self.name = name
     self.model, self.model_config = checkpoint_lib.load_model(
@@ -198,7 +200,7 @@ class LearnedMethod(Method):
                        f"primitives; this model has {library_size}")
     self.sampler, self.num_samples, self.spacings, self.attempts = sampler, num_samples, tuple(spacings), attempts
     self.ddpm_steps = self.model_config.diffusion.ddpm_sample_steps if ddpm_steps is None else ddpm_steps
-    self.config, self.key, self.route_seeds = trajopt_config, jax.random.key(seed), route_seeds
+    self.config, self.key, self.route_seeds, self.spread = trajopt_config, jax.random.key(seed), route_seeds, spread
     self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None, None))(
         model, problems, key, n, 0), static_argnums=3)
@@ -209,7 +211,8 @@ class LearnedMethod(Method):
                                   self.model_config.num_points)
     args = (model, inputs, problem.start, problem.goal, k_sample, num_samples)
     if self.sampler == "ptdm":
-      return learned.sample_ptdm(*args, num_steps=self.model_config.diffusion.sample_steps, first=first)
+      return learned.sample_ptdm(*args, num_steps=self.model_config.diffusion.sample_steps, first=first,
+                                 spread=self.spread)
     if self.sampler == "atdm":
       return learned.sample_atdm(*args, num_steps=self.model_config.diffusion.sample_steps, scene=problem.scene,
                                  first=first)

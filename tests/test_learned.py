@@ -94,6 +94,18 @@ def test_ptdm_samples_of_different_primitives_differ(smoke_run):
   np.testing.assert_allclose(paths[:, 0, :2], np.broadcast_to(start[:2], (4, 2)), atol=0.05)
 
 
+def test_spread_order_takes_far_primitives_first_then_the_most_probable():
+  # Four straight base paths at y = 0, 0.1, 1.0, 0.2 m, most probable first: with a 0.5 m spread the far one
+  # (y = 1) comes second; then none is 0.5 m from both taken, so probability decides.
+  offsets = jnp.array([0.0, 0.1, 1.0, 0.2])
+  x = jnp.linspace(0.0, 3.0, 64)
+  paths = jnp.stack([jnp.stack([x, jnp.full_like(x, y)], -1) for y in offsets])
+  logits = jnp.array([3.0, 2.0, 1.0, 0.0])
+  np.testing.assert_array_equal(learned.spread_order(logits, paths, 0.5), [0, 2, 1, 3])
+  np.testing.assert_array_equal(learned.spread_order(logits, paths, 0.0), [0, 1, 2, 3])
+  np.testing.assert_array_equal(learned.spread_order(logits[::-1], paths, 0.15), [3, 2, 0, 1])
+
+
 def test_config_variants_compose_and_bad_names_list_the_valid_ones():
   from experiments import configs
   assert all(configs.get(name) is not None for name in configs.names())
