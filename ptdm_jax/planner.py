@@ -179,6 +179,10 @@ class LearnedMethod(Method):
   arm seed, `classical.route_candidates`), screened with the network's: on 100 held-out Mixed problems on a CPU,
   98 solved in that round against 89 in two rounds without, the plans as long (results/hybrid_seeds_s37). Not
   the paper's method; off by default.
+
+  With `spread` > 0 (m; PTDM's samplers), a round takes the most probable primitives whose base paths lie at least
+  that far apart (mean distance) before the closer ones (`learned.spread_order`): more diverse samples, and with
+  `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default.
   """
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
