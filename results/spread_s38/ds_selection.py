@@ -10,8 +10,7 @@ from ptdm_jax import planner as planner_lib, metrics, scene as scene_lib
 fam = sys.argv[1]; N = int(sys.argv[2])
 probs = heldout.heldout_problems(fam, N)
 m = planner_lib.make_method("ptdm", family=fam)
-cap = (1, 1, 1)
-batch = scene_lib.pad_and_stack([p.scene for p in probs], cap)
+batch = scene_lib.pad_and_stack([p.scene for p in probs])
 prep = planner_lib.prepare_batch(batch, np.stack([p.start for p in probs]).astype(np.float32), np.stack([p.goal for p in probs]).astype(np.float32))
 paths = np.asarray(m.sample_paths(prep, 32))  # (N, 32, 64, 10) rank order
 def ds(vol, idx):

@@ -2,7 +2,7 @@
 
   python results/spread_s38/referee_check.py PROBLEMS.jsonl PLANS.jsonl OUT.json [--ids-from OTHER_PLANS.jsonl]
 With --ids-from: only the plans solved here and failed in OTHER_PLANS (what an option gains). --limit: the first N.
-On this CPU the referee takes ~15-20 s a plan of ~1,200 states.
+On this CPU the referee took ~14 s a plan (session 38).
 """
 import argparse
 import json
@@ -12,8 +12,9 @@ import numpy as np
 from tqdm import tqdm
 
 from envgen import scene_io
+from ptdm_jax import benchmarking
+from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
-from ptdm_jax import validate
 
 
 def main() -> None:
@@ -28,17 +29,16 @@ def main() -> None:
   plans = [json.loads(line) for line in open(args.plans)]
   solved = [p for p in plans if p["success"]]
   if args.ids_from:
-    other = {json.loads(line)["id"]: json.loads(line)["success"] for line in open(args.ids_from)}
+    other = {plan["id"]: plan["success"] for plan in map(json.loads, open(args.ids_from))}
     solved = [p for p in solved if not other[p["id"]]]
   solved = solved[:args.limit]
-  capacity = scene_lib.common_capacity([problems[p["id"]].scene for p in solved])
-  referee = validate.make_referee(capacity)
+  capacity = scene_lib.common_capacity([problems[p["id"]].scene for p in solved])  # one referee for all
   rows = []
   for plan in tqdm(solved, desc="referee", unit="plan", file=sys.stderr):
-    scene = scene_lib.pad_scene(problems[plan["id"]].scene, referee.capacity)
-    scene_hit, self_hit = referee.check(scene, np.asarray(plan["states"]), check_limits=False)
-    rows.append({"id": plan["id"], "scene_collision": bool(np.any(scene_hit)), "self_collision": bool(np.any(self_hit))})
-  rejected = [r["id"] for r in rows if r["scene_collision"] or r["self_collision"]]
+    output = planner_lib.PlanOutput(plan["id"], plan["method"], True, plan["plan_time_ms"],
+                                    states=np.asarray(plan["states"]))
+    rows.append({"id": plan["id"], "passed": benchmarking.strict_success(problems[plan["id"]], output, capacity)})
+  rejected = [r["id"] for r in rows if not r["passed"]]
   with open(args.out, "w") as f:
     json.dump({"plans": args.plans, "checked": len(rows), "rejected": rejected, "rows": rows}, f, indent=1)
   print(f"{len(rows)} plans checked, {len(rejected)} rejected: {rejected}")
