@@ -3,6 +3,7 @@
   python -m experiments.benchmark                       # shipped checkpoints, built-in held-out problems
   python -m experiments.benchmark --families cuboids --methods ptdm,classical --num 50 --samples 5
   python -m experiments.benchmark --methods ptdm+classical ...   # PTDM, re-planning its failures classically
+  python -m experiments.benchmark --families mixed --methods ptdm,ptdm-hybrid,classical   # ours beside the paper's
 
 Held-out problems come from `envgen.heldout` (fixed seed, disjoint from the engine's training seeds).
 Success is strict: the planner's verdict, then the MJX referee on every 0.01 s state (whole body against
@@ -35,6 +36,9 @@ from ptdm_jax import scene as scene_lib
 ALL_METHODS = (*planner_lib.LEARNED_METHODS, *(m for m in planner_lib.METHODS if m not in planner_lib.LEARNED_METHODS))
 # A learned method whose failures the classical planner re-plans, named "<method>+classical" (not in the defaults).
 WITH_FALLBACK = tuple(f"{m}+classical" for m in planner_lib.LEARNED_METHODS)
+# The default: the paper's comparison. ptdm-hybrid, ours, is asked for by name: on this CPU its rows added 5.3 min
+# of compiles and referee to the default's 16.8 (results/defaults_s39).
+PAPER_METHODS = tuple(m for m in ALL_METHODS if m not in planner_lib.METHOD_OPTIONS)
 
 
 def make_planner(spec: str, family: str, args, min_capacity: tuple[int, int, int]) -> planner_lib.Planner:
@@ -43,9 +47,10 @@ def make_planner(spec: str, family: str, args, min_capacity: tuple[int, int, int
   if method in planner_lib.LEARNED_METHODS:
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
-    kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts,
-                   route_seeds=args.route_seeds,
-                   spread=args.spread if planner_lib.LEARNED_METHODS[method][0] == "ptdm" else 0.0)
+    kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts)
+    # The flags add options to every learned method; without them each keeps its own (ptdm-hybrid's).
+    kwargs |= {"route_seeds": True} if args.route_seeds else {}
+    kwargs |= {"spread": args.spread} if args.spread and planner_lib.LEARNED_METHODS[method][0] == "ptdm" else {}
   return planner_lib.Planner(method, **kwargs)
 
 
@@ -164,7 +169,8 @@ def plot(result: dict, prefix: str) -> list[str]:
 def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--families", default=",".join(FAMILIES))
-  parser.add_argument("--methods", default=",".join(ALL_METHODS))
+  parser.add_argument("--methods", default=",".join(PAPER_METHODS), help="comma-separated (default: the paper's "
+                      "comparison; add ptdm-hybrid, ours, or <learned method>+classical by name)")
   parser.add_argument("--num", type=int, default=None, help="held-out problems per family (default: 1000 on "
                       "a GPU, 4 on a CPU)")
   parser.add_argument("--samples", type=int, default=5, help="network samples per query (learned methods)")

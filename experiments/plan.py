@@ -3,7 +3,7 @@
   python -m experiments.plan --problems P.jsonl --method classical --out R.jsonl
   python -m experiments.plan --problems P.jsonl --method ptdm --family cuboids --out R.jsonl
 
-Learned methods (ptdm, ptdm-pspace, ptdm-attention, atdm, ddpm) use the family's shipped checkpoint in
+Learned methods (ptdm, ptdm-hybrid, ptdm-pspace, ptdm-attention, atdm, ddpm) use the family's shipped checkpoint in
 assets/checkpoints/ unless --checkpoint names a model folder (an exported model or a training workdir).
 
 A line that cannot be read (bad JSON, a malformed scene, a start in collision, ...) gets a plan line
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                       "failed round is retried with the next primitives, anchors or noise)")
   parser.add_argument("--route-seeds", action="store_true", help="learned methods: the classical planner's routes "
                       "join the network's candidates in the first round (results/hybrid_seeds_s37)")
-  parser.add_argument("--spread", type=float, default=0.0, help="ptdm, ptdm-pspace, ptdm-attention: take primitives "
+  parser.add_argument("--spread", type=float, default=0.0, help="ptdm and its variants: take primitives "
                       "whose base paths lie at least this far apart (m, mean distance) before the next most "
                       "probable (learned.spread_order)")
   args = parser.parse_args(argv)
@@ -70,8 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.error("--batch-size must be >= 1")
   kwargs = {}
   if args.method in planner_lib.LEARNED_METHODS:
-    kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts,
-                  route_seeds=args.route_seeds, spread=args.spread)
+    kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts)
+    # The flags add options; without them a method keeps its own (ptdm-hybrid's).
+    kwargs |= ({"route_seeds": True} if args.route_seeds else {}) | ({"spread": args.spread} if args.spread else {})
   entries = read_problem_lines(args.problems)
   # Plans are kept by line position, so repeated ids do not overwrite each other.
   good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]

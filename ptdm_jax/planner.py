@@ -139,9 +139,13 @@ _optimize_candidates = jax.jit(vmap_unless_single(trajopt.optimize, (0, 0, 0, No
 
 
 # Learned methods: (sampler, encoder and diffusion mode the checkpoint must have been trained with).
-LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-pspace": ("ptdm", "pspace", "ptdm"),
-                   "ptdm-attention": ("ptdm", "attention", "ptdm"), "atdm": ("atdm", "kse", "ptdm"),
-                   "ddpm": ("ddpm", "kse", "ddpm")}
+LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-hybrid": ("ptdm", "kse", "ptdm"),
+                   "ptdm-pspace": ("ptdm", "pspace", "ptdm"), "ptdm-attention": ("ptdm", "attention", "ptdm"),
+                   "atdm": ("atdm", "kse", "ptdm"), "ddpm": ("ddpm", "kse", "ddpm")}
+# ptdm-hybrid, ours beyond the paper: PTDM's model with the classical planner's routes among its first round's
+# candidates and spread-out primitives. On 1,000 held-out Mixed problems on a CPU, 988 solved against PTDM's 928,
+# the plans as long (results/spread_s38); T.P. 1.14-1.17x PTDM's median, p95 4x lower (results/defaults_s39).
+METHOD_OPTIONS = {"ptdm-hybrid": {"route_seeds": True, "spread": 0.5}}
 CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
 
 
@@ -178,11 +182,11 @@ class LearnedMethod(Method):
   With `route_seeds`, the first round's candidates also include the classical planner's (every route with every
   arm seed, `classical.route_candidates`), screened with the network's: on 100 held-out Mixed problems on a CPU,
   98 solved in that round against 89 in two rounds without, the plans as long (results/hybrid_seeds_s37). Not
-  the paper's method; off by default.
+  the paper's method; off by default, on in `ptdm-hybrid`.
 
   With `spread` > 0 (m; PTDM's samplers), a round takes the most probable primitives whose base paths lie at least
   that far apart (mean distance) before the closer ones (`learned.spread_order`): more diverse samples, and with
-  `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default.
+  `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default; 0.5 in `ptdm-hybrid`.
   """
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
@@ -266,7 +270,8 @@ class OmplMethod(Method):
 
 
 METHODS: dict[str, Callable[..., Method]] = {"classical": ClassicalMethod, "ompl": OmplMethod,
-                                             **{name: functools.partial(LearnedMethod, name)
+                                             **{name: functools.partial(LearnedMethod, name,
+                                                                        **METHOD_OPTIONS.get(name, {}))
                                                 for name in LEARNED_METHODS}}
 
 

@@ -82,11 +82,13 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
 
 
 def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
-  """With `route_seeds`, the classical planner's 3 routes x 2 arm seeds follow the network's 3 x 2 candidates, active
-  where a route exists and in the first round only; the easy problem is solved and the enclosed one refused."""
-  planner = planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3, attempts=2, route_seeds=True,
+  """ptdm-hybrid (PTDM with `route_seeds` and `spread`): the classical planner's 3 routes x 2 arm seeds follow the
+  network's 3 x 2 candidates, active where a route exists and in the first round only; the easy problem is solved
+  and the enclosed one refused."""
+  planner = planner_lib.Planner("ptdm-hybrid", checkpoint=smoke_run[1], num_samples=3, attempts=2,
                                 trajopt_config=FULL_DESCENT)
   method, solve, rounds = planner.method, planner.method.solve, []
+  assert (method.route_seeds, method.spread) == (True, 0.5)
 
   def recorded(problems, attempt=0):
     result, candidates = solve(problems, attempt)
