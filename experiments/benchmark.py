@@ -37,7 +37,7 @@ ALL_METHODS = (*planner_lib.LEARNED_METHODS, *(m for m in planner_lib.METHODS if
 # A learned method whose failures the classical planner re-plans, named "<method>+classical" (not in the defaults).
 WITH_FALLBACK = tuple(f"{m}+classical" for m in planner_lib.LEARNED_METHODS)
 # The default: the paper's comparison. ptdm-hybrid, ours, is asked for by name: on this CPU its rows added 5.3 min
-# of compiles and referee to the default's 16.8 (results/defaults_s39).
+# of compiles and referee to the other rows' 16.8 (results/defaults_s39).
 PAPER_METHODS = tuple(m for m in ALL_METHODS if m not in planner_lib.METHOD_OPTIONS)
 
 
@@ -236,6 +236,8 @@ def main(argv=None) -> int:
           by_samples[str(n)] = float(np.median([o.plan_time_ms for o in plan_all(swept, problems[:sweep_problems],
                                                                                    f"{method} x{n}")]))
         row["plan_time_by_samples"] = by_samples or None
+      if isinstance(planner.method, planner_lib.LearnedMethod):  # what ran, ptdm-hybrid's own options included
+        row["options"] = {"route_seeds": planner.method.route_seeds, "spread": planner.method.spread}
       row["wall_s"] = time.perf_counter() - method_began  # compiling, planning, referee and D.S. of this row
       rows[method] = row
       print(f"{family} {method}: S.R. {100 * row['success_rate']:.1f}%  T.P. {row['plan_time_ms_median']:.1f} ms",

@@ -143,8 +143,9 @@ LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-hybrid": ("ptdm", "kse
                    "ptdm-pspace": ("ptdm", "pspace", "ptdm"), "ptdm-attention": ("ptdm", "attention", "ptdm"),
                    "atdm": ("atdm", "kse", "ptdm"), "ddpm": ("ddpm", "kse", "ddpm")}
 # ptdm-hybrid, ours beyond the paper: PTDM's model with the classical planner's routes among its first round's
-# candidates and spread-out primitives. On 1,000 held-out Mixed problems on a CPU, 988 solved against PTDM's 928,
-# the plans as long (results/spread_s38); T.P. 1.14-1.17x PTDM's median, p95 4x lower (results/defaults_s39).
+# candidates and spread-out primitives. On 1,000 held-out Mixed problems on a CPU (session 32 model), 988 solved
+# against PTDM's 928, the plans as long (results/spread_s38); T.P. 1.14-1.18x PTDM's median, p95 4x lower
+# (results/defaults_s39). An option given to the method overrides its own value here.
 METHOD_OPTIONS = {"ptdm-hybrid": {"route_seeds": True, "spread": 0.5}}
 CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
 
@@ -192,8 +193,11 @@ class LearnedMethod(Method):
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
                num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int | None = None,
                trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0, attempts: int = 1,
-               route_seeds: bool = False, spread: float = 0.0):
+               route_seeds: bool | None = None, spread: float | None = None):
     sampler, encoder, mode = LEARNED_METHODS[name]
+    own = METHOD_OPTIONS.get(name, {})  # None: the method's own value (ptdm-hybrid's), else off
+    route_seeds = own.get("route_seeds", False) if route_seeds is None else route_seeds
+    spread = own.get("spread", 0.0) if spread is None else spread
     if spread < 0 or (spread and sampler != "ptdm"):
       raise ValueError(f"spread: {spread} m must be >= 0, and > 0 only for PTDM's samplers (method {name!r})")
     checkpoint = checkpoint or shipped_checkpoint(name, family)
@@ -270,8 +274,7 @@ class OmplMethod(Method):
 
 
 METHODS: dict[str, Callable[..., Method]] = {"classical": ClassicalMethod, "ompl": OmplMethod,
-                                             **{name: functools.partial(LearnedMethod, name,
-                                                                        **METHOD_OPTIONS.get(name, {}))
+                                             **{name: functools.partial(LearnedMethod, name)
                                                 for name in LEARNED_METHODS}}
 
 

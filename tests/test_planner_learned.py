@@ -89,6 +89,8 @@ def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
                                 trajopt_config=FULL_DESCENT)
   method, solve, rounds = planner.method, planner.method.solve, []
   assert (method.route_seeds, method.spread) == (True, 0.5)
+  alone = planner_lib.LearnedMethod("ptdm-hybrid", checkpoint=smoke_run[1], num_samples=3, spread=0.0)
+  assert (alone.route_seeds, alone.spread) == (True, 0.0)  # built directly too; an option given overrides its own
 
   def recorded(problems, attempt=0):
     result, candidates = solve(problems, attempt)
