@@ -48,9 +48,7 @@ def make_planner(spec: str, family: str, args, min_capacity: tuple[int, int, int
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
     kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts)
-    # The flags add options to every learned method; without them each keeps its own (ptdm-hybrid's).
-    kwargs |= {"route_seeds": True} if args.route_seeds else {}
-    kwargs |= {"spread": args.spread} if args.spread and planner_lib.LEARNED_METHODS[method][0] == "ptdm" else {}
+    kwargs |= planner_lib.given_options(method, args.route_seeds, args.spread)
   return planner_lib.Planner(method, **kwargs)
 
 
@@ -103,18 +101,19 @@ def row_of(problems, outputs, min_capacity) -> dict:
 
 
 def print_table(result: dict) -> None:
-  header = (f"{'family':8} {'method':15} {'S.R.%':>6} {'T.P.med ms':>11} {'T.P.p95 ms':>11} {'T.D. s':>7} "
+  width = max([len("method")] + [len(m) for rows in result["families"].values() for m in rows])
+  header = (f"{'family':8} {'method':{width}} {'S.R.%':>6} {'T.P.med ms':>11} {'T.P.p95 ms':>11} {'T.D. s':>7} "
             f"{'P.R.':>6} {'D.S.':>6}")
   print(header)
   print("-" * len(header))
   for family, rows in result["families"].items():
     for method, r in rows.items():
       if "skipped" in r:
-        print(f"{family:8} {method:15} skipped: {r['skipped']}")
+        print(f"{family:8} {method:{width}} skipped: {r['skipped']}")
         continue
-      fmt = lambda v, spec: format(v, spec) if v is not None else "-"
+      fmt = lambda v, spec: format(v, spec) if v is not None else format("-", ">" + spec.split(".")[0])
       ds = r.get("diversity", {}).get(str(result["samples"]))
-      print(f"{family:8} {method:15} {100 * r['success_rate']:6.1f} {r['plan_time_ms_median']:11.1f} "
+      print(f"{family:8} {method:{width}} {100 * r['success_rate']:6.1f} {r['plan_time_ms_median']:11.1f} "
             f"{r['plan_time_ms_p95']:11.1f} {fmt(r['duration_s_mean'], '7.2f')} "
             f"{fmt(r.get('planning_ratio'), '6.3f')} {fmt(ds, '6.3f')}")
 
@@ -176,11 +175,12 @@ def main(argv=None) -> int:
   parser.add_argument("--samples", type=int, default=5, help="network samples per query (learned methods)")
   parser.add_argument("--attempts", type=int, default=1, help="rounds of samples per query (learned methods): "
                       "a failed round is retried with the next primitives, anchors or noise")
-  parser.add_argument("--route-seeds", action="store_true", help="learned methods: the classical planner's routes "
-                      "join the network's candidates in the first round (results/hybrid_seeds_s37)")
-  parser.add_argument("--spread", type=float, default=0.0, help="PTDM's samplers: take primitives whose base paths "
-                      "lie at least this far apart (m, mean distance) before the next most probable "
-                      "(learned.spread_order)")
+  parser.add_argument("--route-seeds", action=argparse.BooleanOptionalAction, default=None, help="learned "
+                      "methods: the classical planner's routes join the network's candidates in the first round "
+                      "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid only)")
+  parser.add_argument("--spread", type=float, default=None, help="PTDM's samplers (the others ignore it): take "
+                      "primitives whose base paths lie at least this far apart (m, mean distance) before the next "
+                      "most probable (learned.spread_order; default: the method's own, 0.5 m in ptdm-hybrid, else 0)")
   parser.add_argument("--sample-counts", default="2,3,4,5,6", help="sample counts of the D.S./T.P. sweep")
   parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep "
                       "(default: 20 on a GPU, 0 = no sweep on a CPU, where each count is another compile)")

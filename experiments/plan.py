@@ -60,19 +60,20 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")
   parser.add_argument("--attempts", type=int, default=1, help="learned methods: rounds of samples per query (a "
                       "failed round is retried with the next primitives, anchors or noise)")
-  parser.add_argument("--route-seeds", action="store_true", help="learned methods: the classical planner's routes "
-                      "join the network's candidates in the first round (results/hybrid_seeds_s37)")
-  parser.add_argument("--spread", type=float, default=0.0, help="ptdm and its variants: take primitives "
-                      "whose base paths lie at least this far apart (m, mean distance) before the next most "
-                      "probable (learned.spread_order)")
+  parser.add_argument("--route-seeds", action=argparse.BooleanOptionalAction, default=None, help="learned "
+                      "methods: the classical planner's routes join the network's candidates in the first round "
+                      "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid only)")
+  parser.add_argument("--spread", type=float, default=None, help="ptdm and its variants (the other samplers "
+                      "ignore it): take primitives whose base paths lie at least this far apart (m, mean distance) "
+                      "before the next most probable (learned.spread_order; default: the method's own, 0.5 m in "
+                      "ptdm-hybrid, else 0)")
   args = parser.parse_args(argv)
   if args.batch_size < 1:
     parser.error("--batch-size must be >= 1")
   kwargs = {}
   if args.method in planner_lib.LEARNED_METHODS:
     kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts)
-    # The flags add options; without them a method keeps its own (ptdm-hybrid's).
-    kwargs |= ({"route_seeds": True} if args.route_seeds else {}) | ({"spread": args.spread} if args.spread else {})
+    kwargs |= planner_lib.given_options(args.method, args.route_seeds, args.spread)
   entries = read_problem_lines(args.problems)
   # Plans are kept by line position, so repeated ids do not overwrite each other.
   good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]

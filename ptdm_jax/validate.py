@@ -91,8 +91,15 @@ BASE_BIT = 4
 # Where masked slots are parked (m) and their size: far from anything, small but not degenerate.
 _PARK_POS = (0.0, 0.0, -1.0e3)
 _PARK_SIZE = 0.01
-# States per compiled call: padded up to a power of two between these.
-MIN_CHUNK, MAX_CHUNK = 64, 4096
+# States per compiled call: padded up to a power of two of at least MIN_CHUNK, at most a backend's max chunk. A
+# 2-core CPU ran calls of 128 states 1.5x faster a state than calls of 2,048 (64: 1.3x, 256: 1.2x;
+# results/referee_chunks_s40), and a plan then pads to a multiple of 128, not to a power of two; a GPU wants long calls.
+MIN_CHUNK = 64
+MAX_CHUNKS = {"cpu": 128, "gpu": 4096}
+
+
+def default_max_chunk() -> int:
+  return MAX_CHUNKS.get(jax.default_backend(), MAX_CHUNKS["gpu"])
 
 
 _LEGACY_CPU_EMITTERS = ("xla_cpu_use_fusion_emitters", False)
@@ -377,19 +384,19 @@ class Referee:
 
   sides: N of the N-gon prisms standing in for cylinders (a multiple of 4). candidates: (boxes, cylinders)
   tested against the base per state, the nearest of each kind. compiler_options: see `xla_options`.
-  max_chunk: most states per compiled call (a power of two).
+  max_chunk: most states per compiled call (a power of two; default `default_max_chunk()`, the backend's).
   """
 
   def __init__(self, capacity: tuple[int, int, int], robot: robot_lib.RobotSpec = robot_lib.DDMOMA,
                sides: int = DEFAULT_SIDES, candidates: tuple[int, int] = DEFAULT_CANDIDATES,
-               compiler_options: dict | None = None, max_chunk: int = MAX_CHUNK):
+               compiler_options: dict | None = None, max_chunk: int | None = None):
     self.capacity = tuple(int(c) for c in capacity)
     if len(self.capacity) != 3 or min(self.capacity) < 1:
       raise ValueError(f"capacity: expected (boxes, spheres, cylinders) >= 1 each, got {capacity}")
     if len(candidates) != 2 or min(candidates) < 1:
       raise ValueError(f"candidates: expected (boxes, cylinders) >= 1 each, got {candidates}")
     self.robot, self.sides, self.candidates = robot, int(sides), tuple(int(k) for k in candidates)
-    self.max_chunk = 1 << (max(int(max_chunk), MIN_CHUNK) - 1).bit_length()
+    self.max_chunk = 1 << (max(int(max_chunk or default_max_chunk()), MIN_CHUNK) - 1).bit_length()
     self.topology = prism_topology(self.sides)
     self.square_yaws = mjcf.square_prism_yaws(self.sides)
     self.xml = template_mjcf(self.capacity, robot, self.sides)

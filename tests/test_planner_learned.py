@@ -91,6 +91,10 @@ def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
   assert (method.route_seeds, method.spread) == (True, 0.5)
   alone = planner_lib.LearnedMethod("ptdm-hybrid", checkpoint=smoke_run[1], num_samples=3, spread=0.0)
   assert (alone.route_seeds, alone.spread) == (True, 0.0)  # built directly too; an option given overrides its own
+  # The command lines' flags: only those given, spread only to PTDM's samplers (a benchmark's go to all methods).
+  assert planner_lib.given_options("ptdm-hybrid") == {}
+  assert planner_lib.given_options("ptdm-hybrid", False, 0.0) == {"route_seeds": False, "spread": 0.0}
+  assert planner_lib.given_options("atdm", True, 0.5) == {"route_seeds": True}
 
   def recorded(problems, attempt=0):
     result, candidates = solve(problems, attempt)
