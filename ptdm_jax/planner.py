@@ -147,6 +147,7 @@ LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-hybrid": ("ptdm", "kse
 # against PTDM's 928, the plans as long (results/spread_s38); T.P. 1.14-1.18x PTDM's median, p95 4x lower
 # (results/defaults_s39). An option given to the method overrides its own value here.
 METHOD_OPTIONS = {"ptdm-hybrid": {"route_seeds": True, "spread": 0.5}}
+CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
 
 
 def given_options(method: str, route_seeds: bool | None = None, spread: float | None = None) -> dict:
@@ -154,7 +155,6 @@ def given_options(method: str, route_seeds: bool | None = None, spread: float | 
   ptdm-hybrid's), and `spread` only where the sampler is PTDM's, since a benchmark's flags go to all its methods."""
   options = {} if route_seeds is None else {"route_seeds": route_seeds}
   return options | ({"spread": spread} if spread is not None and LEARNED_METHODS[method][0] == "ptdm" else {})
-CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
 
 
 # Network samples start near an optimum: accepting a feasible candidate once its cost falls < 5 % per check
