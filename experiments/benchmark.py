@@ -11,7 +11,7 @@ the scene, self-collision), untimed. T.P. is per query at batch 1, after compila
 optimisation included. P.R. is T.D. over the classical planner's T.D. on the problems both solved.
 D.S. is measured on the raw network paths for 2..6 samples; T.P. against the sample count on a subset.
 Writes results/benchmark_<device>.json and results/benchmark_<device>_*.png, and prints the table.
-Without a GPU the defaults finish in about 12 minutes with a cold compilation cache (session 34: 12.4 min).
+Without a GPU the defaults finish in about 10 minutes with a cold compilation cache (session 40: 9.4 min).
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from envgen import heldout
 from envgen.families import FAMILIES
+from experiments.plan import add_learned_flags
 from ptdm_jax import benchmarking, metrics
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
@@ -172,15 +173,7 @@ def main(argv=None) -> int:
                       "comparison; add ptdm-hybrid, ours, or <learned method>+classical by name)")
   parser.add_argument("--num", type=int, default=None, help="held-out problems per family (default: 1000 on "
                       "a GPU, 4 on a CPU)")
-  parser.add_argument("--samples", type=int, default=5, help="network samples per query (learned methods)")
-  parser.add_argument("--attempts", type=int, default=1, help="rounds of samples per query (learned methods): "
-                      "a failed round is retried with the next primitives, anchors or noise")
-  parser.add_argument("--route-seeds", action=argparse.BooleanOptionalAction, default=None, help="learned "
-                      "methods: the classical planner's routes join the network's candidates in the first round "
-                      "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid only)")
-  parser.add_argument("--spread", type=float, default=None, help="PTDM's samplers (the others ignore it): take "
-                      "primitives whose base paths lie at least this far apart (m, mean distance) before the next "
-                      "most probable (learned.spread_order; default: the method's own, 0.5 m in ptdm-hybrid, else 0)")
+  add_learned_flags(parser)
   parser.add_argument("--sample-counts", default="2,3,4,5,6", help="sample counts of the D.S./T.P. sweep")
   parser.add_argument("--sweep-problems", type=int, default=None, help="problems in the T.P.-by-samples sweep "
                       "(default: 20 on a GPU, 0 = no sweep on a CPU, where each count is another compile)")

@@ -47,6 +47,20 @@ def read_problem_lines(path: str) -> list[tuple[str, scene_io.Problem | None, st
   return out
 
 
+def add_learned_flags(parser: argparse.ArgumentParser) -> None:
+  """The learned methods' sampling flags, shared by the plan and benchmark commands (`planner.given_options` reads
+  the last two)."""
+  parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")
+  parser.add_argument("--attempts", type=int, default=1, help="learned methods: rounds of samples per query (a "
+                      "failed round is retried with the next primitives, anchors or noise)")
+  parser.add_argument("--route-seeds", action=argparse.BooleanOptionalAction, default=None, help="learned "
+                      "methods: the classical planner's routes join the network's candidates in the first round "
+                      "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid only)")
+  parser.add_argument("--spread", type=float, default=None, help="PTDM's samplers (the others ignore it): take "
+                      "primitives whose base paths lie at least this far apart (m, mean distance) before the next "
+                      "most probable (learned.spread_order; default: the method's own, 0.5 m in ptdm-hybrid, else 0)")
+
+
 def main(argv: list[str] | None = None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--problems", required=True, help="problems file (JSON Lines)")
@@ -54,19 +68,10 @@ def main(argv: list[str] | None = None) -> int:
   parser.add_argument("--out", required=True, help="plans file to write (JSON Lines)")
   parser.add_argument("--batch-size", type=int, default=8, help="problems planned together in one call")
   parser.add_argument("--fallback", default=None, choices=("classical", "ompl"),
-                      help="re-plan failures: with the classical planner (in one batch), or with OMPL RRT-Connect seeds")
+                      help="re-plan failures: with the classical planner (one batch), or with OMPL RRT-Connect seeds")
   parser.add_argument("--family", default="cuboids", help="learned methods: whose shipped checkpoint to use")
   parser.add_argument("--checkpoint", default=None, help="learned methods: a model folder")
-  parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")
-  parser.add_argument("--attempts", type=int, default=1, help="learned methods: rounds of samples per query (a "
-                      "failed round is retried with the next primitives, anchors or noise)")
-  parser.add_argument("--route-seeds", action=argparse.BooleanOptionalAction, default=None, help="learned "
-                      "methods: the classical planner's routes join the network's candidates in the first round "
-                      "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid only)")
-  parser.add_argument("--spread", type=float, default=None, help="ptdm and its variants (the other samplers "
-                      "ignore it): take primitives whose base paths lie at least this far apart (m, mean distance) "
-                      "before the next most probable (learned.spread_order; default: the method's own, 0.5 m in "
-                      "ptdm-hybrid, else 0)")
+  add_learned_flags(parser)
   args = parser.parse_args(argv)
   if args.batch_size < 1:
     parser.error("--batch-size must be >= 1")

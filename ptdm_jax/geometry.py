@@ -9,6 +9,13 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+# The planner's geometric float32 products (distances, frames, trajectory samples, the optimiser's dot products, the
+# referee's) run in full float32; the network's are left at JAX's default. At that default an NVIDIA GPU may round
+# a product's inputs to TF32 (10-bit mantissa: ~2 mm at 5 m), which made the optimiser's plans 7-11 % longer on an
+# H200 than on a CPU, with fewer solved, as rounding those inputs on a CPU reproduced (results/tf32_s41). A CPU
+# computes them in full float32 either way.
+EXACT = jax.lax.Precision.HIGHEST
+
 
 def safe_norm(v: jax.Array, axis: int = -1) -> jax.Array:
   """Euclidean norm whose gradient at the zero vector is zero instead of NaN."""
@@ -26,7 +33,7 @@ def yaw_matrix(yaw: jax.Array) -> jax.Array:
 
 def box_sdf(point: jax.Array, center: jax.Array, size: jax.Array, yaw: jax.Array) -> jax.Array:
   """Signed distance from `point` to a box of full edge lengths `size`, rotated by `yaw` about +z."""
-  local = yaw_matrix(yaw).T @ (point - center)
+  local = jnp.matmul(yaw_matrix(yaw).T, point - center, precision=EXACT)
   q = jnp.abs(local) - 0.5 * size
   outside = safe_norm(jnp.maximum(q, 0.0))
   inside = jnp.minimum(jnp.max(q), 0.0)
@@ -51,7 +58,7 @@ def cylinder_sdf(point: jax.Array, center: jax.Array, axis: jax.Array, radius: j
                  height: jax.Array) -> jax.Array:
   """Signed distance to a finite capped cylinder: `center` is its middle, `axis` a unit vector, `height` full."""
   d = point - center
-  along = jnp.dot(d, axis)
+  along = jnp.dot(d, axis, precision=EXACT)
   radial = safe_norm(d - along * axis)
   q = jnp.array([radial - radius, jnp.abs(along) - 0.5 * height])
   return safe_norm(jnp.maximum(q, 0.0)) + jnp.minimum(jnp.max(q), 0.0)
@@ -87,7 +94,7 @@ def sample_box_surface(key: jax.Array, center: jax.Array, size: jax.Array, yaw: 
   uvw = jax.random.uniform(k_uv, (3,), minval=-0.5, maxval=0.5)
   sign = jnp.where(uvw[0] > 0.0, 0.5, -0.5)  # the first uniform also picks the face's side
   local = jnp.where(jnp.arange(3) == axis, sign, _fresh_in_plane(uvw, axis)) * size
-  return center + yaw_matrix(yaw) @ local
+  return center + jnp.matmul(yaw_matrix(yaw), local, precision=EXACT)
 
 
 def _fresh_in_plane(uvw: jax.Array, axis: jax.Array) -> jax.Array:

@@ -201,7 +201,7 @@ def self_clearances_of(centres: jax.Array, state: jax.Array, robot: RobotSpec = 
   # after them: a vmapped product put the pairs first, and its norms ran 2x slower (CPU, session 28).
   one_hot = np.eye(radii.shape[0], dtype=np.float32)
   difference = jnp.asarray(one_hot[pairs[:, 0]] - one_hot[pairs[:, 1]], centres.dtype)  # (P, 12)
-  gaps = (geometry.safe_norm(jnp.einsum("pj,...jd->...pd", difference, centres))
+  gaps = (geometry.safe_norm(jnp.einsum("pj,...jd->...pd", difference, centres, precision=geometry.EXACT))
           - radii[pairs[:, 0]] - radii[pairs[:, 1]])
   first = robot.first_chassis_checked_sphere
   above = centres[..., first:, 2] - radii[first:] - (robot.base_height + robot.chassis_margin)

@@ -13,6 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from ptdm_jax import geometry
 from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 
@@ -164,7 +165,7 @@ def _multilinear_jvp(primals, tangents):
                      for k in range(dims)])
   tangent = jnp.zeros_like(value)
   if not isinstance(frac_dot, jax.custom_derivatives.SymbolicZero):
-    tangent = tangent + jnp.dot(slope, frac_dot)
+    tangent = tangent + jnp.dot(slope, frac_dot, precision=geometry.EXACT)
   if not isinstance(corners_dot, jax.custom_derivatives.SymbolicZero):
     tangent = tangent + _lerp_all(corners_dot, frac)
   return value, tangent

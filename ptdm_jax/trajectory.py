@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from ptdm_jax import geometry
 from ptdm_jax import robot as robot_lib
 
 NUM_CHANNELS = 2 + robot_lib.NUM_JOINTS  # arc length, yaw, joints
@@ -62,14 +63,14 @@ def channel_derivatives(traj: Trajectory, t: jax.Array) -> jax.Array:
   """(4, 9): value, first, second and third time derivatives of every channel at time t (s)."""
   index, u, h = _piece_and_phase(traj, t)
   local = jax.lax.dynamic_slice_in_dim(traj.control, index, 4, axis=0)  # (4, 9)
-  coeffs = jnp.asarray(_BASIS, local.dtype) @ local  # polynomial coefficients in u, (4, 9)
+  coeffs = jnp.matmul(jnp.asarray(_BASIS, local.dtype), local, precision=geometry.EXACT)  # in u, (4, 9)
   powers = jnp.stack([
       jnp.array([1.0, u, u**2, u**3]),
       jnp.array([0.0, 1.0, 2 * u, 3 * u**2]) / h,
       jnp.array([0.0, 0.0, 2.0, 6 * u]) / h**2,
       jnp.array([0.0, 0.0, 0.0, 6.0]) / h**3,
   ]).astype(local.dtype)
-  return powers @ coeffs
+  return jnp.matmul(powers, coeffs, precision=geometry.EXACT)
 
 
 def jerk_integral(traj: Trajectory) -> jax.Array:
@@ -125,7 +126,8 @@ def sample_uniform(traj: Trajectory, num_intervals: int) -> Samples:
   basis = jnp.asarray(_uniform_sampling_basis(num_control, 2 * num_intervals + 1), traj.control.dtype)
   h = traj.duration / traj.num_pieces
   scale = jnp.stack([jnp.ones_like(h), 1.0 / h, 1.0 / h**2])
-  derivs = jnp.einsum("dpn,nc->dpc", basis[:3], traj.control) * scale[:, None, None]  # (3, 2K+1, 9)
+  derivs = (jnp.einsum("dpn,nc->dpc", basis[:3], traj.control, precision=geometry.EXACT)
+            * scale[:, None, None])  # (3, 2K+1, 9)
   planar_rate = derivs[1, :, ARC, None] * jnp.stack([jnp.cos(derivs[0, :, YAW]), jnp.sin(derivs[0, :, YAW])], -1)
   ends, mids = planar_rate[0::2], planar_rate[1::2]
   step = traj.duration / num_intervals

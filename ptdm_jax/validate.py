@@ -92,10 +92,12 @@ BASE_BIT = 4
 _PARK_POS = (0.0, 0.0, -1.0e3)
 _PARK_SIZE = 0.01
 # States per compiled call: padded up to a power of two of at least MIN_CHUNK, at most a backend's max chunk. A
-# 2-core CPU ran calls of 128 states 1.5x faster a state than calls of 2,048 (64: 1.3x, 256: 1.2x;
-# results/referee_chunks_s40), and a plan then pads to a multiple of 128, not to a power of two; a GPU wants long calls.
+# 2-core CPU ran calls of 128 states 1.5x faster a state than calls of 2,048 (64: 1.3x, 256: 1.2x), and a plan then
+# pads to a multiple of 128, not to a power of two. An H200 ran 16,384-state calls 1.53x faster a state than 4,096
+# (32,768: 1.70x; kept at 16,384 for memory beside the data engine's planning on a 78 GiB H100;
+# results/referee_chunks_s40).
 MIN_CHUNK = 64
-MAX_CHUNKS = {"cpu": 128, "gpu": 4096}
+MAX_CHUNKS = {"cpu": 128, "gpu": 16384}
 
 
 def default_max_chunk() -> int:
@@ -119,6 +121,15 @@ def xla_options(options: dict | None = None) -> dict | None:
   if jax.default_backend() == "cpu" and _has_compile_option(*_LEGACY_CPU_EMITTERS):
     return dict([_LEGACY_CPU_EMITTERS])
   return None
+
+
+def _full_precision(f):
+  """f traced with full float32 matrix products, MJX's own included (`ptdm_jax.geometry.EXACT` says why)."""
+  @functools.wraps(f)
+  def traced(*args):
+    with jax.default_matmul_precision("float32"):
+      return f(*args)
+  return traced
 
 
 @functools.cache
@@ -408,8 +419,8 @@ class Referee:
     # Scenes (S,) -> fields (S,); then per-state fields (B,) with states (B, 10) -> flags (B,). Every state
     # carries its scene's fields, so one scene or many go through the same program, compiled once per
     # chunk size (`_chunks`).
-    self._scene_fields = jit(jax.vmap(self.scene_fields))
-    self._state_flags = jit(jax.vmap(self.state_flags))
+    self._scene_fields = jit(jax.vmap(_full_precision(self.scene_fields)))
+    self._state_flags = jit(jax.vmap(_full_precision(self.state_flags)))
 
   # -- traced pieces: one scene, one state -----------------------------------------------------------
 

@@ -12,6 +12,7 @@ os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_backend_opti
 
 import jax  # noqa: E402
 import pytest
+from jax.extend import core as jax_core
 
 from envgen import synthetic
 
@@ -71,3 +72,23 @@ def smoke_ddpm_dir(smoke_run, tmp_path_factory):
   workdir = str(tmp_path_factory.mktemp("ddpm") / "run")
   train.train_and_evaluate(config, workdir, progress=False)
   return workdir
+
+
+def _product_precisions(jaxpr: jax_core.Jaxpr) -> list:
+  """The `precision` of every dot_general in a jaxpr, its loops, branches, inner jits and derivative rules."""
+  found = []
+  for eqn in jaxpr.eqns:
+    if eqn.primitive.name == "dot_general":
+      found.append(eqn.params["precision"])
+    for value in eqn.params.values():
+      for sub in value if isinstance(value, (tuple, list)) else (value,):
+        if isinstance(sub, (jax_core.ClosedJaxpr, jax_core.Jaxpr)):
+          found += _product_precisions(getattr(sub, "jaxpr", sub))
+  return found
+
+
+@pytest.fixture(scope="session")
+def product_precisions():
+  """f, *args -> the precisions of the float32 products that tracing f(*args) makes (f jitted or not)."""
+  return lambda f, *args: _product_precisions((f.trace(*args).jaxpr if hasattr(f, "trace")
+                                               else jax.make_jaxpr(f)(*args)).jaxpr)

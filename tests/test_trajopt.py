@@ -208,6 +208,15 @@ def test_bar_below_the_arm_column_is_a_failure():
   assert not bool(out.result.success) and not bool(jnp.any(out.routes.valid))
 
 
+def test_every_product_of_the_classical_planner_is_full_float32(product_precisions):
+  # At JAX's default precision a GPU may round float32 products to TF32, which made plans 7-11 % longer on an H200
+  # (results/tf32_s41); the network's products are the only ones left at the default.
+  _, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  precisions = product_precisions(lambda p: classical.plan(p, CONFIG), problem)
+  highest = (jax.lax.Precision.HIGHEST, jax.lax.Precision.HIGHEST)
+  assert len(precisions) > 20 and all(p == highest for p in precisions)
+
+
 def test_batch_equals_one_at_a_time():
   _, p1 = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
   _, p2 = _problem([((0.0, 0.0, 0.6), (1.0, 2.0, 1.2), 0.0)], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.2, 0.0] + Q0)

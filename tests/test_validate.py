@@ -151,6 +151,17 @@ def test_cpu_compile_options_are_ones_this_xla_accepts():
   assert validate.xla_options({}) is None and validate.xla_options({"a": 1}) == {"a": 1}
 
 
+def test_the_referee_leaves_no_product_at_the_default_precision(referee, scene, states, product_precisions):
+  # MJX's own products included: at the default a GPU may round them to TF32 (~2 mm at 5 m; results/tf32_s41).
+  # The few that MJX itself asks for at Precision.HIGH (its box meshes' vertices) stay as MJX chose.
+  fields = referee._scene_fields(jax.tree.map(lambda x: jnp.asarray(x)[None], scene))
+  precisions = product_precisions(referee._state_flags, jax.tree.map(lambda x: jnp.repeat(x, 4, 0), fields),
+                                  jnp.asarray(states[:4]))
+  highest = (jax.lax.Precision.HIGHEST, jax.lax.Precision.HIGHEST)
+  assert sum(p == highest for p in precisions) > 100
+  assert all(p is not None and jax.lax.Precision.DEFAULT not in p for p in precisions)
+
+
 def test_prism_hull_is_the_circumscribed_polygon():
   topo = validate.prism_topology(32)
   info = validate.prism_info(topo, jnp.zeros(3), jnp.eye(3), jnp.float32(0.4), jnp.float32(0.1))
