@@ -21,7 +21,6 @@ it suits meshes of up to some ten thousand triangles on CPU; decimate bigger sca
 
 from __future__ import annotations
 
-import functools
 import os
 import warnings
 
@@ -39,8 +38,6 @@ from ptdm_jax import pointcloud
 
 # Point-triangle pairs evaluated per batch: bounds memory to a few hundred MB.
 _PAIRS_PER_BATCH = 1 << 22
-
-_dot = functools.partial(jnp.dot, precision=geometry.EXACT)  # full float32 on a GPU too (geometry.EXACT)
 
 # Compiled primitive paths (the library functions are plain; these are called once per scene here).
 _build_sdf_grid = jax.jit(sdf_lib.build_sdf_grid, static_argnames=("shape", "resolution"))
@@ -94,16 +91,16 @@ def point_triangle_distance(point: jax.Array, triangle: jax.Array) -> jax.Array:
   """
   a, b, c = triangle[0], triangle[1], triangle[2]
   normal = jnp.cross(b - a, c - a)
-  area2 = _dot(normal, normal)
+  area2 = geometry.dot(normal, normal)
   # Inside the prism over the face iff the point is on the inner side of all three edges.
-  inside = ((_dot(jnp.cross(b - a, point - a), normal) >= 0.0)
-            & (_dot(jnp.cross(c - b, point - b), normal) >= 0.0)
-            & (_dot(jnp.cross(a - c, point - c), normal) >= 0.0) & (area2 > 0.0))
-  plane = jnp.abs(_dot(point - a, normal)) / jnp.sqrt(jnp.where(area2 > 0.0, area2, 1.0))
+  inside = ((geometry.dot(jnp.cross(b - a, point - a), normal) >= 0.0)
+            & (geometry.dot(jnp.cross(c - b, point - b), normal) >= 0.0)
+            & (geometry.dot(jnp.cross(a - c, point - c), normal) >= 0.0) & (area2 > 0.0))
+  plane = jnp.abs(geometry.dot(point - a, normal)) / jnp.sqrt(jnp.where(area2 > 0.0, area2, 1.0))
 
   def segment(p0, p1):
     d = p1 - p0
-    t = jnp.clip(_dot(point - p0, d) / jnp.maximum(_dot(d, d), 1e-30), 0.0, 1.0)
+    t = jnp.clip(geometry.dot(point - p0, d) / jnp.maximum(geometry.dot(d, d), 1e-30), 0.0, 1.0)
     return geometry.safe_norm(point - (p0 + t * d))
 
   edges = jnp.minimum(jnp.minimum(segment(a, b), segment(b, c)), segment(c, a))
@@ -114,8 +111,8 @@ def solid_angle(point: jax.Array, triangle: jax.Array) -> jax.Array:
   """Signed solid angle (sr) the triangle subtends at the point (Van Oosterom and Strackee)."""
   a, b, c = triangle[0] - point, triangle[1] - point, triangle[2] - point
   la, lb, lc = geometry.safe_norm(a), geometry.safe_norm(b), geometry.safe_norm(c)
-  numerator = _dot(a, jnp.cross(b, c))
-  denominator = la * lb * lc + _dot(a, b) * lc + _dot(a, c) * lb + _dot(b, c) * la
+  numerator = geometry.dot(a, jnp.cross(b, c))
+  denominator = la * lb * lc + geometry.dot(a, b) * lc + geometry.dot(a, c) * lb + geometry.dot(b, c) * la
   return 2.0 * jnp.arctan2(numerator, denominator)
 
 

@@ -6,6 +6,8 @@ Gradients are finite everywhere (norms are guarded at zero), so these are safe i
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 
@@ -15,6 +17,8 @@ import jax.numpy as jnp
 # H200 than on a CPU, with fewer solved, as rounding those inputs on a CPU reproduced (results/tf32_s41). A CPU
 # computes them in full float32 either way.
 EXACT = jax.lax.Precision.HIGHEST
+dot = functools.partial(jnp.dot, precision=EXACT)
+matmul = functools.partial(jnp.matmul, precision=EXACT)
 
 
 def safe_norm(v: jax.Array, axis: int = -1) -> jax.Array:
@@ -33,7 +37,7 @@ def yaw_matrix(yaw: jax.Array) -> jax.Array:
 
 def box_sdf(point: jax.Array, center: jax.Array, size: jax.Array, yaw: jax.Array) -> jax.Array:
   """Signed distance from `point` to a box of full edge lengths `size`, rotated by `yaw` about +z."""
-  local = jnp.matmul(yaw_matrix(yaw).T, point - center, precision=EXACT)
+  local = matmul(yaw_matrix(yaw).T, point - center)
   q = jnp.abs(local) - 0.5 * size
   outside = safe_norm(jnp.maximum(q, 0.0))
   inside = jnp.minimum(jnp.max(q), 0.0)
@@ -58,7 +62,7 @@ def cylinder_sdf(point: jax.Array, center: jax.Array, axis: jax.Array, radius: j
                  height: jax.Array) -> jax.Array:
   """Signed distance to a finite capped cylinder: `center` is its middle, `axis` a unit vector, `height` full."""
   d = point - center
-  along = jnp.dot(d, axis, precision=EXACT)
+  along = dot(d, axis)
   radial = safe_norm(d - along * axis)
   q = jnp.array([radial - radius, jnp.abs(along) - 0.5 * height])
   return safe_norm(jnp.maximum(q, 0.0)) + jnp.minimum(jnp.max(q), 0.0)
@@ -94,7 +98,7 @@ def sample_box_surface(key: jax.Array, center: jax.Array, size: jax.Array, yaw: 
   uvw = jax.random.uniform(k_uv, (3,), minval=-0.5, maxval=0.5)
   sign = jnp.where(uvw[0] > 0.0, 0.5, -0.5)  # the first uniform also picks the face's side
   local = jnp.where(jnp.arange(3) == axis, sign, _fresh_in_plane(uvw, axis)) * size
-  return center + jnp.matmul(yaw_matrix(yaw), local, precision=EXACT)
+  return center + matmul(yaw_matrix(yaw), local)
 
 
 def _fresh_in_plane(uvw: jax.Array, axis: jax.Array) -> jax.Array:

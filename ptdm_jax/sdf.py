@@ -165,7 +165,7 @@ def _multilinear_jvp(primals, tangents):
                      for k in range(dims)])
   tangent = jnp.zeros_like(value)
   if not isinstance(frac_dot, jax.custom_derivatives.SymbolicZero):
-    tangent = tangent + jnp.dot(slope, frac_dot, precision=geometry.EXACT)
+    tangent = tangent + geometry.dot(slope, frac_dot)
   if not isinstance(corners_dot, jax.custom_derivatives.SymbolicZero):
     tangent = tangent + _lerp_all(corners_dot, frac)
   return value, tangent

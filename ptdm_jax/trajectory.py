@@ -63,14 +63,14 @@ def channel_derivatives(traj: Trajectory, t: jax.Array) -> jax.Array:
   """(4, 9): value, first, second and third time derivatives of every channel at time t (s)."""
   index, u, h = _piece_and_phase(traj, t)
   local = jax.lax.dynamic_slice_in_dim(traj.control, index, 4, axis=0)  # (4, 9)
-  coeffs = jnp.matmul(jnp.asarray(_BASIS, local.dtype), local, precision=geometry.EXACT)  # in u, (4, 9)
+  coeffs = geometry.matmul(jnp.asarray(_BASIS, local.dtype), local)  # coefficients in u, (4, 9)
   powers = jnp.stack([
       jnp.array([1.0, u, u**2, u**3]),
       jnp.array([0.0, 1.0, 2 * u, 3 * u**2]) / h,
       jnp.array([0.0, 0.0, 2.0, 6 * u]) / h**2,
       jnp.array([0.0, 0.0, 0.0, 6.0]) / h**3,
   ]).astype(local.dtype)
-  return jnp.matmul(powers, coeffs, precision=geometry.EXACT)
+  return geometry.matmul(powers, coeffs)
 
 
 def jerk_integral(traj: Trajectory) -> jax.Array:

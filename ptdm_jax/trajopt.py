@@ -11,7 +11,6 @@ keeps the shortest feasible one (optionally polished further on its own); vmap i
 from __future__ import annotations
 
 import dataclasses
-import functools
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -25,10 +24,6 @@ from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 from ptdm_jax import sdf as sdf_lib
 from ptdm_jax import trajectory as traj_lib
-
-# Full float32 products on a GPU too (geometry.EXACT says why).
-_dot = functools.partial(jnp.dot, precision=geometry.EXACT)
-_matmul = functools.partial(jnp.matmul, precision=geometry.EXACT)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -224,7 +219,7 @@ def objective(params: Params, multiplier: jax.Array, penalty: jax.Array, candida
   collisions = config.w_collision * (pen(viol.base_clearance) + pen(viol.arm_clearance) + pen(viol.self_collision))
   limits = config.w_joint_limits * pen(viol.joint_limits, m)
   residual = samples.states[-1, :2] - problem.goal[:2]
-  equality = _dot(multiplier, residual) + 0.5 * penalty * jnp.sum(residual**2)
+  equality = geometry.dot(multiplier, residual) + 0.5 * penalty * jnp.sum(residual**2)
   return (config.w_jerk * jnp.sum(traj_lib.jerk_integral(traj)) + config.w_time * traj.duration
           + dt * (dynamics + collisions + limits) + equality)
 
@@ -389,13 +384,13 @@ def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array
   """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length."""
   q, alphas = grad, []
   for k in range(s.shape[0]):
-    alphas.append(rho[k] * _dot(s[k], q))
+    alphas.append(rho[k] * geometry.dot(s[k], q))
     q = q - alphas[-1] * y[k]
   first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.linalg.norm(grad), 1e-12))
-  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * _dot(y[0], y[0]) + 1e-30), first)
+  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * geometry.dot(y[0], y[0]) + 1e-30), first)
   r = gamma * q
   for k in reversed(range(s.shape[0])):
-    r = r + (alphas[k] - rho[k] * _dot(y[k], r)) * s[k]
+    r = r + (alphas[k] - rho[k] * geometry.dot(y[k], r)) * s[k]
   return -r
 
 
@@ -405,11 +400,11 @@ def _search_step(search: _Search, value: jax.Array, grad: jax.Array, config: Tra
   Each iteration costs exactly one evaluation, so a batch of candidates never waits on another's line
   search. Pairs with too little curvature are not stored, which keeps the inverse Hessian positive definite.
   """
-  slope = _dot(search.grad, search.direction)
+  slope = geometry.dot(search.grad, search.direction)
   trial = search.x + search.step * search.direction
   accept = jnp.isfinite(value) & (value <= search.value + config.armijo * search.step * slope)
   ds, dy = trial - search.x, grad - search.grad
-  sy = _dot(ds, dy)
+  sy = geometry.dot(ds, dy)
   store = accept & (sy > 1e-8 * jnp.linalg.norm(ds) * jnp.linalg.norm(dy))
   push = lambda memory, new: jnp.where(store, jnp.concatenate([new[None], memory[:-1]]), memory)
   s, y = push(search.s, ds), push(search.y, dy)
@@ -461,7 +456,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     residual = lambda v: final_residual(v, candidate, config.num_pieces * config.check_samples_per_piece)
     for _ in range(config.goal_projection_steps):
       r, jac = residual(x), jax.jacrev(residual)(x)
-      x = x - _matmul(jac.T, jnp.linalg.solve(_matmul(jac, jac.T) + 1e-9 * jnp.eye(2), r))
+      x = x - geometry.matmul(jac.T, jnp.linalg.solve(geometry.matmul(jac, jac.T) + 1e-9 * jnp.eye(2), r))
     return x
 
   def run(state: _Progress, candidates: Candidate, limit, block_length: int,
