@@ -5,6 +5,7 @@
 #            broadcast sums (results/gpu_s42/precision.py), and HIGHEST with CUDA-graph command buffers for while
 #            loops and conditionals; then 100 Cuboids problems, all three methods
 #            (session 41's script's timeouts were too short for Cuboids)
+#   cuboids  100 Cuboids problems, the classical planner and ptdm-hybrid in one process (for P.R.; ~250 s)
 #   indoor   100 Indoor problems, classical, PTDM and ptdm-hybrid in one process, then batch throughput
 set -u -o pipefail
 python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
@@ -12,7 +13,7 @@ export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/t
 export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}
 nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
 quiet() { tr '\r' '\n' | grep -v -i warp | grep -v 'plan/s\|s/plan\|^\s*$' | tail -8; }
-args() { echo --families "$1" --methods "$3" --num "$2" --attempts 2 --sample-counts "" --sweep-problems 0; }
+args() { echo --families "$1" --methods "$3" --num "$2" --attempts 2 --sample-counts= --sweep-problems 0; }
 run() {  # run TIMEOUT FAMILY NUM METHODS OUTDIR
   echo "### $(date -u +%T) $2: $4, $3 problems"
   timeout "$1" python3 -m experiments.benchmark $(args "$2" "$3" "$4") --out "$OUT/$5" 2>&1 | quiet
@@ -27,10 +28,12 @@ case ${1:-} in
         $(args mixed 60 classical) --out "$OUT/products_$variant" 2>&1 | quiet
     done
     run 200 cuboids 100 classical,ptdm,ptdm-hybrid cuboids ;;
+  cuboids)
+    run 300 cuboids 100 classical,ptdm-hybrid cuboids_route ;;
   indoor)
     run 400 indoor 100 classical,ptdm,ptdm-hybrid indoor
     echo "### $(date -u +%T) batch throughput"
     timeout 280 bash results/gpu_s34/gpu.sh batch 2>&1 | grep -v -i warp | tail -8 ;;
-  *) echo "usage: gpu.sh ab|indoor"; exit 2 ;;
+  *) echo "usage: gpu.sh ab|cuboids|indoor"; exit 2 ;;
 esac
 ls -la "$OUT"
