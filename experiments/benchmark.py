@@ -97,6 +97,8 @@ def row_of(problems, outputs, min_capacity) -> dict:
           "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),
           "duration_s_mean": float(np.nanmean(durations)) if np.any(strict) else None,
           "durations": durations.tolist(),
+          # Per problem, so that a T.P. can be read as iterations times the cost of one (none for OMPL's plans).
+          "plan_times_ms": times.tolist(), "iterations": [o.info.get("iterations") for o in outputs],
           # Who made each strict success: the method itself, or its fallback.
           "solved_by": dict(collections.Counter(o.info.get("expert", o.method) for o, s in zip(outputs, strict) if s))}
 

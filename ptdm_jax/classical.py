@@ -40,19 +40,36 @@ class ClassicalConfig:
   trajopt: trajopt.TrajOptConfig = trajopt.TrajOptConfig()
 
 
-def _descend(distance: jax.Array, cell: jax.Array, num_steps: int) -> jax.Array:
-  """(num_steps + 1, 2) cells walked from `cell` down the geodesic field to its source (then staying)."""
-  shape = jnp.asarray(distance.shape)
+def _downhill(distance: jax.Array, cell: jax.Array) -> jax.Array:
+  """The cell one step down the geodesic field from `cell`: its lowest neighbour where that is lower, else itself."""
+  neighbours = jnp.clip(cell + _NEIGHBOURS, 0, jnp.asarray(distance.shape) - 1)
+  values = distance[neighbours[:, 0], neighbours[:, 1]]
+  best = jnp.argmin(values)
+  return jnp.where(values[best] < distance[cell[0], cell[1]], neighbours[best], cell)
 
-  def step(current, _):
-    neighbours = jnp.clip(current + _NEIGHBOURS, 0, shape - 1)
-    values = distance[neighbours[:, 0], neighbours[:, 1]]
-    best = jnp.argmin(values)
-    nxt = jnp.where(values[best] < distance[current[0], current[1]], neighbours[best], current)
-    return nxt, nxt
 
-  _, cells = jax.lax.scan(step, cell, None, length=num_steps)
-  return jnp.concatenate([cell[None], cells])
+def _descent_jumps(distance: jax.Array, num_steps: int) -> jax.Array:
+  """(bits, nx * ny) flat index of the cell 2^k steps down from each cell, for k < num_steps.bit_length()."""
+  nx, ny = distance.shape
+  cells = jnp.stack(jnp.meshgrid(jnp.arange(nx), jnp.arange(ny), indexing="ij"), -1).reshape(-1, 2)
+  below = jax.vmap(_downhill, (None, 0))(distance, cells)
+  jumps = [below[:, 0] * ny + below[:, 1]]
+  for _ in range(num_steps.bit_length() - 1):
+    jumps.append(jumps[-1][jumps[-1]])
+  return jnp.stack(jumps)
+
+
+def _descend(jumps: jax.Array, cell: jax.Array, num_steps: int, ny: int) -> jax.Array:
+  """(num_steps + 1, 2) cells walked from `cell` down the geodesic field to its source (then staying).
+
+  Step t's cell is reached by the jumps of t's binary digits, all steps at once: a walk of num_steps dependent
+  steps becomes ~log2(num_steps) gathers, which a GPU at batch 1 runs in microseconds instead of a loop of
+  hundreds of tiny kernels. The cells are exactly the step-by-step walk's (`tests/test_trajopt.py`)."""
+  steps = jnp.arange(num_steps + 1)
+  at = jnp.full(num_steps + 1, cell[0] * ny + cell[1])
+  for k in range(jumps.shape[0]):
+    at = jnp.where((steps >> k) & 1, jumps[k][at], at)
+  return jnp.stack([at // ny, at % ny], -1)
 
 
 def _smooth(path: jax.Array, passes: int) -> jax.Array:
@@ -85,9 +102,12 @@ def base_paths(base_grid: sdf_lib.SdfGrid, start_xy: jax.Array, goal_xy: jax.Arr
   admissible = jnp.isfinite(total) & (total <= config.detour_factor * shortest)
   centres = sdf_lib.cell_centres(base_grid.origin - 0.5 * res, base_grid.values.shape, res)
 
+  start_jumps, goal_jumps = (_descent_jumps(field, config.descent_steps) for field in (from_start, from_goal))
+  ny = free.shape[1]
+
   def route_through(via_cell):
-    to_start = _descend(from_start, via_cell, config.descent_steps)[::-1]
-    to_goal = _descend(from_goal, via_cell, config.descent_steps)
+    to_start = _descend(start_jumps, via_cell, config.descent_steps, ny)[::-1]
+    to_goal = _descend(goal_jumps, via_cell, config.descent_steps, ny)
     cells = jnp.concatenate([to_start, to_goal[1:]])
     xy = centres[cells[:, 0], cells[:, 1]]
     xy = jnp.concatenate([start_xy[None], xy, goal_xy[None]])

@@ -39,6 +39,8 @@ def test_the_benchmark_command_end_to_end(tmp_path, monkeypatch):
   assert classical["success_rate"] == 0.5 and classical["solved_by"] == {"classical": 1}
   assert classical["durations"][0] > 0 and np.isnan(classical["durations"][1])
   assert classical["plan_time_ms_median"] > 0 and classical["wall_s"] > 0
+  assert np.median(classical["plan_times_ms"]) == pytest.approx(classical["plan_time_ms_median"])
+  assert len(classical["iterations"]) == 2 and classical["iterations"][0] > 0
   assert "not a folder" in rows["ptdm-pspace"]["skipped"]
   for plot in ("samples", "encoders"):
     assert (tmp_path / f"benchmark_cpu_{plot}.png").stat().st_size > 0

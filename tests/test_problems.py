@@ -184,6 +184,34 @@ def test_geodesic_distance_and_components():
   np.testing.assert_allclose(distance_fn(free, jnp.array([0, 0]), 0.1)[5, 0], 0.5, rtol=1e-6)
 
 
+def test_geodesic_distance_is_dijkstras():
+  """The relaxed field against Dijkstra's algorithm (heapq) on a grid of random blocks: 8 moves, no corner cutting,
+  unreachable cells at infinity; the field converges over many tests of its loop (~40 cells across)."""
+  import heapq
+  free = np.random.default_rng(3).random((41, 29)) > 0.3
+  source = (20, 14)
+  free[source] = True
+  best = np.full(free.shape, np.inf)
+  best[source] = 0.0
+  heap = [(0.0, source)]
+  while heap:
+    d, (i, j) = heapq.heappop(heap)
+    if d > best[i, j]:
+      continue
+    for di, dj in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]:
+      a, b = i + di, j + dj
+      if not (0 <= a < free.shape[0] and 0 <= b < free.shape[1] and free[a, b]):
+        continue
+      if di and dj and not (free[i + di, j] and free[i, j + dj]):
+        continue
+      if d + math.hypot(di, dj) < best[a, b]:
+        best[a, b] = d + math.hypot(di, dj)
+        heapq.heappush(heap, (best[a, b], (a, b)))
+  field = np.asarray(jax.jit(geodesic.geodesic_distance)(free, np.array(source)))
+  assert np.array_equal(np.isinf(field), np.isinf(best)) and np.sum(np.isfinite(best)) > 300
+  np.testing.assert_allclose(field[np.isfinite(best)], best[np.isfinite(best)], rtol=1e-5)
+
+
 def test_path_distances_on_the_nearest_boxes_match_every_box():
   # 60 pillars in a 10 x 6 lattice, and a drive across the room with the arm out: each chunk of 8 states (0.5 m)
   # has a few pillars near it, more than the 16 that are kept only in the whole path. 61 states: the last chunk

@@ -166,6 +166,33 @@ def test_the_polish_falls_back_to_its_latest_passing_point(pattern, count, expec
     assert float(x[0]) == expected
 
 
+def test_the_route_descent_is_the_step_by_step_walk():
+  """The routes' all-steps-at-once descent against a walk of one neighbour at a time (NumPy): a field with a wall, a
+  gap, an unreachable pocket and blocked cells; starts on the far side, in the pocket, on a blocked cell, at the
+  source and on the grid's edge."""
+  from ptdm_jax import geodesic
+  free = np.ones((23, 17), bool)
+  free[11, :14] = False  # a wall with a gap at j >= 14
+  free[2:6, 2] = free[2:6, 6] = free[2, 2:7] = free[5, 2:7] = False  # a closed pocket around (3..4, 3..5)
+  distance = np.asarray(geodesic.geodesic_distance(free, np.array([20, 3]), 0.1))
+  steps, neighbours = 60, np.asarray(classical._NEIGHBOURS)
+
+  def walk(cell):
+    cells = [np.array(cell)]
+    for _ in range(steps):
+      c = cells[-1]
+      around = np.clip(c + neighbours, 0, np.array(free.shape) - 1)
+      values = distance[around[:, 0], around[:, 1]]
+      best = int(np.argmin(values))
+      cells.append(around[best] if values[best] < distance[c[0], c[1]] else c)
+    return np.stack(cells)
+
+  jumps = classical._descent_jumps(jnp.asarray(distance), steps)
+  for cell in [(0, 0), (3, 4), (11, 5), (20, 3), (22, 16), (0, 16), (7, 9)]:
+    np.testing.assert_array_equal(classical._descend(jumps, jnp.asarray(cell), steps, free.shape[1]), walk(cell))
+  assert np.isfinite(distance[0, 0]) and np.all(walk((0, 0))[-1] == (20, 3))  # the walk does reach the source
+
+
 def test_doorway_is_used():
   # A tall wall across the room at x = 0 with a 1.2 m doorway centred at y = 2.
   wall = [((0.0, -1.7, 0.8), (0.2, 6.6, 1.6), 0.0), ((0.0, 4.3, 0.8), (0.2, 1.4, 1.6), 0.0)]
