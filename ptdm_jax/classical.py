@@ -49,12 +49,13 @@ def _downhill(distance: jax.Array, cell: jax.Array) -> jax.Array:
 
 
 def _descent_jumps(distance: jax.Array, num_steps: int) -> jax.Array:
-  """(bits, nx * ny) flat index of the cell 2^k steps down from each cell, for k < num_steps.bit_length()."""
+  """(K, nx * ny): the flat index of the cell 2^k steps down from each cell, k < K, for walks of up to num_steps
+  steps (K = max(1, num_steps.bit_length()))."""
   nx, ny = distance.shape
   cells = jnp.stack(jnp.meshgrid(jnp.arange(nx), jnp.arange(ny), indexing="ij"), -1).reshape(-1, 2)
   below = jax.vmap(_downhill, (None, 0))(distance, cells)
   jumps = [below[:, 0] * ny + below[:, 1]]
-  for _ in range(num_steps.bit_length() - 1):
+  for _ in range(int(num_steps).bit_length() - 1):
     jumps.append(jumps[-1][jumps[-1]])
   return jnp.stack(jumps)
 
@@ -63,8 +64,10 @@ def _descend(jumps: jax.Array, cell: jax.Array, num_steps: int, ny: int) -> jax.
   """(num_steps + 1, 2) cells walked from `cell` down the geodesic field to its source (then staying).
 
   Step t's cell is reached by the jumps of t's binary digits, all steps at once: a walk of num_steps dependent
-  steps becomes ~log2(num_steps) gathers, which a GPU at batch 1 runs in microseconds instead of a loop of
-  hundreds of tiny kernels. The cells are exactly the step-by-step walk's (`tests/test_trajopt.py`)."""
+  steps becomes ~log2(num_steps) gathers, where a GPU at batch 1 paid for a loop of hundreds of tiny steps (not yet
+  timed on a GPU: results/classical_stages_s42). The cells are exactly the step-by-step walk's
+  (`tests/test_trajopt.py`)."""
+  assert num_steps < 2 ** jumps.shape[0], f"jumps built for fewer than {num_steps} steps"
   steps = jnp.arange(num_steps + 1)
   at = jnp.full(num_steps + 1, cell[0] * ny + cell[1])
   for k in range(jumps.shape[0]):

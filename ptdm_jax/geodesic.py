@@ -19,9 +19,9 @@ from ptdm_jax import sdf as sdf_lib
 _ORTHOGONAL = ((1, 0), (-1, 0), (0, 1), (0, -1))
 _DIAGONAL = ((1, 1), (1, -1), (-1, 1), (-1, -1))
 _UNREACHED_LABEL = jnp.iinfo(jnp.int32).max
-# Relaxation sweeps between two tests for convergence. A field takes ~100-200 sweeps in a 10 m room at 0.1 m cells,
-# and on a GPU each test of a while loop is a round trip to the host, where an inner loop of known length needs
-# none; sweeps past convergence change nothing, so the field is the same, for at most 7 idle sweeps. (The sweeps
+# Relaxation sweeps per test for convergence. A field takes ~100-200 sweeps in a 10 m room at 0.1 m cells, and on a
+# GPU each test of a while loop is a round trip to the host, where an inner loop of known length needs none. Sweeps
+# past convergence change nothing, so the field is the same, for at most 8 idle sweeps instead of 1. (The sweeps
 # unrolled instead ran 3x slower on a CPU: XLA fused them into one another.)
 _SWEEPS_PER_TEST = 8
 
@@ -68,8 +68,9 @@ def geodesic_distance(free_mask: jax.Array, source_cell: jax.Array, resolution: 
 
   def body(carry):
     distance, _ = carry
-    new = jax.lax.fori_loop(0, _SWEEPS_PER_TEST, lambda _, d: relax(d), distance)
-    return new, jnp.any(new < distance)
+    before = jax.lax.fori_loop(0, _SWEEPS_PER_TEST - 1, lambda _, d: relax(d), distance)
+    new = relax(before)
+    return new, jnp.any(new < before)
 
   distance, _ = jax.lax.while_loop(lambda c: c[1], body, (init, jnp.asarray(True)))
   return distance * resolution

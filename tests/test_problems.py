@@ -184,9 +184,9 @@ def test_geodesic_distance_and_components():
   np.testing.assert_allclose(distance_fn(free, jnp.array([0, 0]), 0.1)[5, 0], 0.5, rtol=1e-6)
 
 
-def test_geodesic_distance_is_dijkstras():
+def test_geodesic_distance_is_dijkstras(monkeypatch):
   """The relaxed field against Dijkstra's algorithm (heapq) on a grid of random blocks: 8 moves, no corner cutting,
-  unreachable cells at infinity; the field converges over many tests of its loop (~40 cells across)."""
+  unreachable cells at infinity; and identical to the field tested for convergence after every sweep."""
   import heapq
   free = np.random.default_rng(3).random((41, 29)) > 0.3
   source = (20, 14)
@@ -210,6 +210,8 @@ def test_geodesic_distance_is_dijkstras():
   field = np.asarray(jax.jit(geodesic.geodesic_distance)(free, np.array(source)))
   assert np.array_equal(np.isinf(field), np.isinf(best)) and np.sum(np.isfinite(best)) > 300
   np.testing.assert_allclose(field[np.isfinite(best)], best[np.isfinite(best)], rtol=1e-5)
+  monkeypatch.setattr(geodesic, "_SWEEPS_PER_TEST", 1)
+  np.testing.assert_array_equal(jax.jit(geodesic.geodesic_distance)(free, np.array(source)), field)
 
 
 def test_path_distances_on_the_nearest_boxes_match_every_box():

@@ -167,30 +167,39 @@ def test_the_polish_falls_back_to_its_latest_passing_point(pattern, count, expec
 
 
 def test_the_route_descent_is_the_step_by_step_walk():
-  """The routes' all-steps-at-once descent against a walk of one neighbour at a time (NumPy): a field with a wall, a
-  gap, an unreachable pocket and blocked cells; starts on the far side, in the pocket, on a blocked cell, at the
-  source and on the grid's edge."""
+  """The routes' all-steps-at-once descent against a walk of one neighbour at a time (NumPy). A geodesic field with
+  a wall, a gap, an unreachable pocket and blocked cells, walked for 320 steps (the planner's) and cut short at 9;
+  and a made-up field with tied neighbours, a finite plateau and an infinite cell."""
   from ptdm_jax import geodesic
   free = np.ones((23, 17), bool)
   free[11, :14] = False  # a wall with a gap at j >= 14
   free[2:6, 2] = free[2:6, 6] = free[2, 2:7] = free[5, 2:7] = False  # a closed pocket around (3..4, 3..5)
-  distance = np.asarray(geodesic.geodesic_distance(free, np.array([20, 3]), 0.1))
-  steps, neighbours = 60, np.asarray(classical._NEIGHBOURS)
+  field = np.asarray(geodesic.geodesic_distance(free, np.array([20, 3]), 0.1))
+  made_up = np.array([[3.0, 2.0, 2.0, 3.0, 4.0],
+                      [2.0, 1.0, 1.0, 5.0, 5.0],  # ties: two equal lowest neighbours
+                      [3.0, 1.0, 0.5, 5.0, np.inf],
+                      [4.0, 4.0, 4.0, 5.0, 5.0]], np.float32)  # a plateau of 5s at a local minimum of 4s
 
-  def walk(cell):
-    cells = [np.array(cell)]
+  def walk(distance, cell, steps):
+    cells, neighbours = [np.array(cell)], np.asarray(classical._NEIGHBOURS)
     for _ in range(steps):
       c = cells[-1]
-      around = np.clip(c + neighbours, 0, np.array(free.shape) - 1)
+      around = np.clip(c + neighbours, 0, np.array(distance.shape) - 1)
       values = distance[around[:, 0], around[:, 1]]
       best = int(np.argmin(values))
       cells.append(around[best] if values[best] < distance[c[0], c[1]] else c)
     return np.stack(cells)
 
-  jumps = classical._descent_jumps(jnp.asarray(distance), steps)
-  for cell in [(0, 0), (3, 4), (11, 5), (20, 3), (22, 16), (0, 16), (7, 9)]:
-    np.testing.assert_array_equal(classical._descend(jumps, jnp.asarray(cell), steps, free.shape[1]), walk(cell))
-  assert np.isfinite(distance[0, 0]) and np.all(walk((0, 0))[-1] == (20, 3))  # the walk does reach the source
+  cases = [(field, 320, [(0, 0), (3, 4), (11, 5), (20, 3), (22, 16), (0, 16), (7, 9)]), (field, 9, [(0, 0), (0, 16)]),
+           (made_up, 6, [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (3, 4), (2, 4), (3, 0)])]
+  for distance, steps, cells in cases:
+    jumps = classical._descent_jumps(jnp.asarray(distance), steps)
+    for cell in cells:
+      np.testing.assert_array_equal(classical._descend(jumps, jnp.asarray(cell), steps, distance.shape[1]),
+                                    walk(distance, cell, steps))
+  assert np.all(walk(field, (0, 0), 320)[-1] == (20, 3)) and not np.all(walk(field, (0, 0), 9)[-1] == (20, 3))
+  with pytest.raises(AssertionError, match="fewer than"):
+    classical._descend(classical._descent_jumps(jnp.asarray(field), 9), jnp.asarray((0, 0)), 16, field.shape[1])
 
 
 def test_doorway_is_used():

@@ -5,8 +5,8 @@ geodesic field per convergence test): the same seeds, and the time of `route_can
 
 OLD_*_PY are `ptdm_jax/classical.py` and `ptdm_jax/geodesic.py` before the change (`git show
 1f993d6:ptdm_jax/classical.py > /tmp/classical_old.py`, the same for geodesic.py). Both are
-jitted at batch 1, compiled on the first problem, then timed interleaved (median of 5 each) on the first `num`
-held-out problems of each family.
+jitted at batch 1 and compiled on the first problem; on each of the first `num` held-out problems of each family
+both are timed in turn (5 calls each, back to back; the median).
 """
 import argparse
 import importlib.util

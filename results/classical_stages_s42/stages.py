@@ -15,16 +15,18 @@ import jax
 import numpy as np
 
 from envgen import heldout
-from ptdm_jax import classical, geodesic, planner as planner_lib, scene as scene_lib, sdf as sdf_lib, trajopt
+from ptdm_jax import benchmarking, classical, geodesic, planner as planner_lib, scene as scene_lib, sdf as sdf_lib
+from ptdm_jax import trajopt
 
 CONFIG = classical.ClassicalConfig()
 
 
 def fields(problem):
-  """The routes' two geodesic fields alone."""
+  """The routes' two geodesic fields alone, as `classical.base_paths` makes them."""
   grid = sdf_lib.passage_grid(problem.base_grid, problem.scene, CONFIG.trajopt.robot)
-  free = grid.values >= CONFIG.trajopt.robot.base_radius
   start, goal = geodesic.cell_of(grid, problem.start[:2]), geodesic.cell_of(grid, problem.goal[:2])
+  free = grid.values >= CONFIG.trajopt.robot.base_radius
+  free = free.at[start[0], start[1]].set(True).at[goal[0], goal[1]].set(True)
   return geodesic.geodesic_distance(free, start), geodesic.geodesic_distance(free, goal)
 
 
@@ -70,7 +72,7 @@ def main():
   for name, value in summary.items():
     print(f"{name:24s} median {value:8.1f}" + (" ms" if name != "iterations" else ""))
   os.makedirs(args.out, exist_ok=True)
-  with open(os.path.join(args.out, f"stages_{args.family}_{device.split()[-1].lower()}.json"), "w") as f:
+  with open(os.path.join(args.out, f"stages_{args.family}_{benchmarking.device_tag()}.json"), "w") as f:
     json.dump({"device": device, "jax": jax.__version__, "seed": 90210, "family": args.family,
                "commit": os.environ.get("PTDM_JAX_COMMIT", "unknown"), "median_ms": summary, "rows": rows}, f, indent=1)
 

@@ -10,13 +10,14 @@ planned interleaved (one problem, every variant), batch 1, one round, the planne
 import argparse
 import dataclasses
 import json
+import os
 import time
 
 import jax
 import numpy as np
 
 from envgen import heldout
-from ptdm_jax import classical, planner as planner_lib, trajopt
+from ptdm_jax import benchmarking, classical, planner as planner_lib, trajopt
 
 DEFAULT = trajopt.TrajOptConfig()
 VARIANTS = {
@@ -61,9 +62,11 @@ def main():
                      "iterations_median": float(np.median([x["iterations"] for x in r])),
                      "plan_time_ms_median": float(np.median([x["plan_time_ms"] for x in r])),
                      "duration_ratio_to_default_mean": float(np.mean(d[both] / base[both]))}
-    print(f"{name:42s} S.R. {summary[name]['success_rate']:.3f}  iterations {summary[name]['iterations_median']:.0f}  "
-          f"T.P. {summary[name]['plan_time_ms_median']:.0f} ms  T.D./default {summary[name]['duration_ratio_to_default_mean']:.3f}")
-  with open(f"{args.out}/sweep_{args.family}_cpu.json", "w") as f:
+    row = summary[name]
+    print(f"{name:42s} S.R. {row['success_rate']:.3f}  iterations {row['iterations_median']:.0f}  "
+          f"T.P. {row['plan_time_ms_median']:.0f} ms  T.D./default {row['duration_ratio_to_default_mean']:.3f}")
+  os.makedirs(args.out, exist_ok=True)
+  with open(os.path.join(args.out, f"sweep_{args.family}_{benchmarking.device_tag()}.json"), "w") as f:
     json.dump({"device": jax.devices()[0].device_kind, "seed": args.seed, "family": args.family, "num": args.num,
                "summary": summary, "rows": rows}, f, indent=1)
 

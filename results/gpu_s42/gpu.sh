@@ -5,6 +5,8 @@
 #            broadcast sums (results/gpu_s42/precision.py), and HIGHEST with CUDA-graph command buffers for while
 #            loops and conditionals; then 100 Cuboids problems, all three methods
 #            (session 41's script's timeouts were too short for Cuboids)
+#   stages   a classical query's parts (results/classical_stages_s42/stages.py), the routes before and after
+#            session 42's change (routes_ab.py), and the classical benchmark on the 60 Mixed problems of `ab` (~5 min)
 #   cuboids  100 Cuboids problems, the classical planner and ptdm-hybrid in one process (for P.R.; ~250 s)
 #   indoor   100 Indoor problems, classical, PTDM and ptdm-hybrid in one process, then batch throughput
 set -u -o pipefail
@@ -28,12 +30,19 @@ case ${1:-} in
         $(args mixed 60 classical) --out "$OUT/products_$variant" 2>&1 | quiet
     done
     run 200 cuboids 100 classical,ptdm,ptdm-hybrid cuboids ;;
+  stages)
+    echo "### $(date -u +%T) a classical query's parts, 20 Mixed problems"
+    timeout 200 python3 results/classical_stages_s42/stages.py --family mixed --num 20 --out "$OUT" 2>&1 | quiet
+    echo "### $(date -u +%T) the routes before and after session 42's change"
+    timeout 150 python3 results/classical_stages_s42/routes_ab.py results/classical_stages_s42/before/classical.py \
+      results/classical_stages_s42/before/geodesic.py --num 20 --out "$OUT" 2>&1 | quiet
+    run 150 mixed 60 classical mixed60_classical ;;
   cuboids)
     run 300 cuboids 100 classical,ptdm-hybrid cuboids_route ;;
   indoor)
     run 400 indoor 100 classical,ptdm,ptdm-hybrid indoor
     echo "### $(date -u +%T) batch throughput"
     timeout 280 bash results/gpu_s34/gpu.sh batch 2>&1 | grep -v -i warp | tail -8 ;;
-  *) echo "usage: gpu.sh ab|cuboids|indoor"; exit 2 ;;
+  *) echo "usage: gpu.sh ab|stages|cuboids|indoor"; exit 2 ;;
 esac
 ls -la "$OUT"

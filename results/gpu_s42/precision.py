@@ -1,6 +1,6 @@
 """Runs experiments.benchmark with the planner's geometric products done another way, for a same-call A/B.
 
-  python3 results/gpu_s42/precision.py highest|default|broadcast -- <benchmark arguments>
+  PYTHONPATH=. python3 results/gpu_s42/precision.py highest|default|broadcast -- <benchmark arguments>
 
 highest    what the code does: every geometric product a dot_general at `ptdm_jax.geometry.EXACT` (HIGHEST)
 default    what a GPU did before session 41's mend: those products at the default precision (TF32 on an H100/H200)
