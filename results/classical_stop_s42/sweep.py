@@ -35,15 +35,21 @@ def main():
   parser.add_argument("--num", type=int, default=40)
   parser.add_argument("--seed", type=int, default=90210)
   parser.add_argument("--out", default="results/classical_stop_s42")
+  parser.add_argument("--variants", default=";".join(VARIANTS), help="names of VARIANTS separated by ; (the first is "
+                      "the T.D. ratio's reference; fewer planners a process: Indoor's five ran out of JIT memory)")
   args = parser.parse_args()
+  names = args.variants.split(";")
+  unknown = sorted(set(names) - set(VARIANTS))
+  if unknown:
+    parser.error(f"--variants: unknown {unknown}; valid: {list(VARIANTS)}")
   problems = heldout.heldout_problems(args.family, args.num + 1, args.seed)
   planners = {name: planner_lib.Planner("classical", config=classical.ClassicalConfig(trajopt=config))
-              for name, config in VARIANTS.items()}
+              for name, config in VARIANTS.items() if name in names}
   warm = problems[-1]
   for name, planner in planners.items():  # compile on a problem outside the measured ones
     planner.compile_confirmation([warm.scene])
     planner.plan([warm.scene], [warm.start], [warm.goal])
-  rows = {name: [] for name in VARIANTS}
+  rows = {name: [] for name in planners}
   for i, problem in enumerate(problems[:-1]):
     for name, planner in planners.items():
       begin = time.perf_counter()
@@ -53,7 +59,7 @@ def main():
                          "iterations": out.info["iterations"], "plan_time_ms": out.plan_time_ms, "wall_s": wall})
     print(i, {name: (r[-1]["success"], r[-1]["iterations"], r[-1]["duration_s"] and round(r[-1]["duration_s"], 2))
               for name, r in rows.items()}, flush=True)
-  base = np.array([np.nan if r["duration_s"] is None else r["duration_s"] for r in rows["default"]])
+  base = np.array([np.nan if r["duration_s"] is None else r["duration_s"] for r in rows[names[0]]])
   summary = {}
   for name, r in rows.items():
     d = np.array([np.nan if x["duration_s"] is None else x["duration_s"] for x in r])
