@@ -1,5 +1,6 @@
 """Start/goal sampling, the exact state clearances, and the geodesic/connectivity fields."""
 
+import heapq
 import math
 
 import jax
@@ -187,7 +188,6 @@ def test_geodesic_distance_and_components():
 def test_geodesic_distance_is_dijkstras(monkeypatch):
   """The relaxed field against Dijkstra's algorithm (heapq) on a grid of random blocks: 8 moves, no corner cutting,
   unreachable cells at infinity; and identical to the field tested for convergence after every sweep."""
-  import heapq
   free = np.random.default_rng(3).random((41, 29)) > 0.3
   source = (20, 14)
   free[source] = True

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from jax.test_util import check_grads
 
-from ptdm_jax import classical, planner, robot, trajectory, trajopt
+from ptdm_jax import classical, geodesic, planner, robot, trajectory, trajopt
 from ptdm_jax import scene as scene_lib
 
 CAPACITY = (8, 1, 1)
@@ -170,7 +170,6 @@ def test_the_route_descent_is_the_step_by_step_walk():
   """The routes' all-steps-at-once descent against a walk of one neighbour at a time (NumPy). A geodesic field with
   a wall, a gap, an unreachable pocket and blocked cells, walked for 320 steps (the planner's) and cut short at 9;
   and a made-up field with tied neighbours, a finite plateau and an infinite cell."""
-  from ptdm_jax import geodesic
   free = np.ones((23, 17), bool)
   free[11, :14] = False  # a wall with a gap at j >= 14
   free[2:6, 2] = free[2:6, 6] = free[2, 2:7] = free[5, 2:7] = False  # a closed pocket around (3..4, 3..5)

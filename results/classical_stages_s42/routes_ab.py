@@ -13,13 +13,13 @@ import importlib.util
 import json
 import os
 import sys
-import time
 
 import jax
 import numpy as np
 
 from envgen import heldout
 from ptdm_jax import classical, planner as planner_lib, scene as scene_lib
+from stages import timed  # this folder's
 
 
 def load(name: str, path: str):
@@ -27,15 +27,6 @@ def load(name: str, path: str):
   module = sys.modules[name] = importlib.util.module_from_spec(spec)
   spec.loader.exec_module(module)
   return module
-
-
-def median_ms(f, *args, repeats: int = 5) -> float:
-  times = []
-  for _ in range(repeats):
-    begin = time.perf_counter()
-    jax.block_until_ready(f(*args))
-    times.append(1e3 * (time.perf_counter() - begin))
-  return float(np.median(times))
 
 
 def main():
@@ -62,7 +53,7 @@ def main():
       identical.append(bool(np.array_equal(a[2], b[2]) and np.array_equal(a[3].paths, b[3].paths)
                             and np.array_equal(a[3].valid, b[3].valid)))
       for name, (f, config) in variants.items():
-        times[name].append(median_ms(f, problem, config))
+        times[name].append(timed(f, problem, config, repeats=5))
     row = {"identical_seeds": int(sum(identical)), "problems": len(identical),
            "route_candidates_ms_median": {name: float(np.median(t)) for name, t in times.items()}}
     result["families"][family] = row
