@@ -57,6 +57,7 @@ def warm_up(planner, batches) -> int:
   for b in first.values():
     for p in (planner, planner.backup) if planner.backup else (planner,):
       _plan_batch(p, b)
+      p.compile_later_work([q.scene for q in b], [q.start for q in b], [q.goal for q in b])
       p.compile_confirmation([q.scene for q in b])
   return len(first)
 

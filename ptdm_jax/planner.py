@@ -105,13 +105,17 @@ class Method:
   """A planning method: `solve(problems, attempt)` maps a batch of PlanningProblems to optimiser results.
 
   A method with `attempts` > 1 has other candidates to offer: the planner solves the problems that attempt 0
-  failed again with attempt 1, and so on.
+  failed again with attempt 1, and so on. A method of 2 `stages` can split an attempt in two: `stage=0` runs its
+  optimiser's first survivor group alone, `stage=1` the later groups alone, and the planner gives stage 1 only the
+  problems that stage 0 failed (`stage=None` runs both in one call).
   """
 
   name: str
   attempts: int = 1
+  stages: int = 1
 
-  def solve(self, problems: trajopt.PlanningProblem, attempt: int = 0) -> tuple[trajopt.Result, trajopt.Candidate]:
+  def solve(self, problems: trajopt.PlanningProblem, attempt: int = 0,
+            stage: int | None = None) -> tuple[trajopt.Result, trajopt.Candidate]:
     raise NotImplementedError
 
   def replicate(self, sharding: jax.sharding.Sharding) -> None:
@@ -128,7 +132,7 @@ class ClassicalMethod(Method):
     self.config = config
     self._solve = jax.jit(vmap_unless_single(classical.plan, (0, None)), static_argnums=1)
 
-  def solve(self, problems, attempt=0):
+  def solve(self, problems, attempt=0, stage=None):
     out = self._solve(problems, self.config)
     return out.result, out.candidates
 
@@ -220,6 +224,9 @@ class LearnedMethod(Method):
     self.sampler, self.num_samples, self.spacings, self.attempts = sampler, num_samples, tuple(spacings), attempts
     self.ddpm_steps = self.model_config.diffusion.ddpm_sample_steps if ddpm_steps is None else ddpm_steps
     self.config, self.key, self.route_seeds, self.spread = trajopt_config, jax.random.key(seed), route_seeds, spread
+    routes = classical.ClassicalConfig()
+    num_candidates = num_samples * len(spacings) + (routes.num_base_paths * len(routes.arm_seeds) if route_seeds else 0)
+    self.stages = 2 if trajopt.survivor_group_count(trajopt_config, num_candidates) > 1 else 1
     self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None, None))(
         model, problems, key, n, 0), static_argnums=3)
@@ -252,14 +259,16 @@ class LearnedMethod(Method):
                                         (route_params, routes))
     return params, candidates
 
-  def solve(self, problems, attempt=0):
+  def solve(self, problems, attempt=0, stage=None):
     split = len(problems.start.sharding.device_set) > 1
     # A retry draws fresh noise as well (DDPM's only source of new candidates); the rank offset is traced,
     # so every attempt runs the same program.
     key = jax.random.fold_in(self.key, attempt) if attempt else self.key
     params, candidates = self._seed(self._replicated if split else self.model, problems, key,
                                     jnp.int32(attempt * self.num_samples))
-    return _optimize_candidates(problems, params, candidates, self.config), candidates
+    config = self.config if stage is None else dataclasses.replace(
+        self.config, survivor_groups=1 if stage == 0 else self.config.survivor_groups, first_group=stage)
+    return _optimize_candidates(problems, params, candidates, config), candidates
 
   def replicate(self, sharding):
     self._replicated = jax.device_put(self.model, sharding)
@@ -452,15 +461,37 @@ class Planner:
     includes no compile (~2 s on a 2-core CPU) even where every plan before it failed the optimiser and was never
     confirmed."""
     if self.confirm == "exact":
-      # The OMPL fallback confirms its plans one at a time.
-      for rows in {self._batch_size(len(scenes)), *((1,) if self.fallback == "ompl" else ())}:
-        batch = scene_lib.pad_and_stack((scenes + scenes[-1:] * rows)[:rows], self.min_capacity)
+      size = self._batch_size(len(scenes))
+      devices = self._split.mesh.size if len(scenes) >= self._split.mesh.size else 1
+      # The OMPL fallback confirms its plans one at a time; a batch's later work, in `_smaller_rows`.
+      smaller = self._smaller_rows(size, devices) if self.method.stages > 1 or self.method.attempts > 1 else []
+      capacity = scene_lib.common_capacity(scenes, self.min_capacity)  # the whole batch's, in fewer rows too
+      for rows in {size, *smaller, *((1,) if self.fallback == "ompl" else ())}:
+        batch = scene_lib.pad_and_stack((scenes + scenes[-1:] * rows)[:rows], capacity)
         self._collisions(batch, np.zeros((rows, CONFIRM_BUFFER, robot_lib.STATE_DIM), np.float32), np.ones(rows, int))
 
-  def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
-    """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
+  def compile_later_work(self, scenes: list[scene_lib.Scene], starts, goals) -> None:
+    """Compiles the programs of a batch's later work (`_rounds`) that planning this batch once need not have run:
+    the later stage in the batch's rows, and every stage that may run in `_smaller_rows`; it plans the first
+    problems to do so, its outcomes dropped."""
+    problems, batch, devices = self._stack(scenes, starts, goals)
+    size = problems.start.shape[0]
+    if size == 1 or isinstance(self.method, OmplMethod):
+      return
+    staged, later_rounds = self.method.stages > 1, self.method.attempts > 1
+    work = [(size, 1)] if staged else []
+    for rows in self._smaller_rows(size, devices):
+      if staged:
+        work += [(rows, 0), (rows, 1)] if later_rounds else [(rows, 1)]
+      elif later_rounds:
+        work.append((rows, None))
+    scratch = [_Outcome() for _ in range(size)]
+    for rows, stage in work:
+      self._solve_rows(problems, batch, list(range(rows)), rows, 0, stage, scratch, devices)
+
+  def _stack(self, scenes, starts, goals) -> tuple[trajopt.PlanningProblem, scene_lib.Scene, int]:
+    """(prepared problems, padded scenes, devices the batch is split over) of problems i = 0..n-1."""
     n = len(scenes)
-    ids = [str(i) for i in range(n)] if ids is None else [str(i) for i in ids]
     starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
     batch = scene_lib.pad_and_stack(scenes, self.min_capacity)
@@ -469,8 +500,13 @@ class Planner:
     if devices > 1:  # padded to a multiple of the devices with copies of the last problem
       repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], self._batch_size(n) - n, 0)])
       inputs = jax.device_put(jax.tree.map(repeat_last, inputs), self._split)
-    problems = jax.block_until_ready(prepare_batch(*inputs))
+    return jax.block_until_ready(prepare_batch(*inputs)), batch, devices
 
+  def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
+    """Plans problems i = 0..n-1 (scene i, start i, goal i) in one batch; all scenes padded alike."""
+    n = len(scenes)
+    ids = [str(i) for i in range(n)] if ids is None else [str(i) for i in ids]
+    problems, batch, devices = self._stack(scenes, starts, goals)
     if isinstance(self.method, OmplMethod):
       return [self._plan_ompl(jax.tree.map(lambda x: x[i], problems), scene_lib.index_scene(batch, i), ids[i])
               for i in range(n)]
@@ -494,41 +530,74 @@ class Planner:
   def _rounds(self, problems: trajopt.PlanningProblem, batch: scene_lib.Scene, todo: list[int],
               outcome: list[_Outcome], devices: int) -> list[int]:
     """Solves problems `todo` with the method, round after round (its attempts), each round the ones still failing;
-    updates their outcomes (times and iterations add up) and returns the ones that failed every round."""
+    updates their outcomes (times and iterations add up) and returns the ones that failed every round.
+
+    In a batch, a round of a 2-stage method runs its first survivor group for all its problems, then the later
+    groups for only those the first left without an accepted candidate; the later work (that, and rounds after the
+    first) runs in a smaller batch where it fits (`_smaller_rows`). Under a vmap every loop runs as long as its slowest
+    problem, so one problem that needs every group or round would otherwise hold the whole batch for them."""
     size, method = problems.start.shape[0], self.method
+    stages = (0, 1) if size > 1 and method.stages > 1 else (None,)
     for attempt in range(method.attempts):
-      batch_problems = problems
-      rows = np.array(todo + todo[-1:] * (size - len(todo)))  # repeated to the batch's shape: the same programs
-      if todo != list(range(len(todo))):
-        batch_problems = jax.tree.map(lambda x: x[rows], problems)
-        if devices > 1:
-          batch_problems = jax.device_put(batch_problems, self._split)
-      begin = time.perf_counter()
-      result, candidates = method.solve(batch_problems, attempt)
-      # On the host, so that the per-problem work below runs once, not on every device of a split batch.
-      trajectories = jax.device_get(self._best(result, candidates, batch_problems))
-      solve_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
-      success, iterations = np.asarray(result.success), np.asarray(result.iterations)
-      routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
-      begin = time.perf_counter()
-      # (rows past len(todo) are the batch's padding: never confirmed)
-      scenes, accepted = jax.tree.map(lambda x: x[rows], batch), success & (np.arange(size) < len(todo))
-      confirmed = self._confirm(scenes, trajectories, accepted)
-      trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
-                                              confirmed)
-      confirm_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
-      for j, i in enumerate(todo):
-        states, verdict, reason = confirmed[j]
-        if not routed[j]:
-          reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
-        o = outcome[i]
-        outcome[i] = _Outcome(jax.tree.map(lambda x: x[j], trajectories), states, verdict, reason,
-                              o.time_ms + solve_ms + confirm_ms, o.iterations + int(iterations[j]), attempt,
-                              method.name)
+      unaccepted = todo
+      for stage in stages:
+        rows = size if attempt == 0 and not stage else self._call_rows(len(unaccepted), size, devices)
+        unaccepted = self._solve_rows(problems, batch, unaccepted, rows, attempt, stage, outcome, devices)
+        if not unaccepted:
+          break
       todo = [i for i in todo if not outcome[i].verdict]
       if not todo:
         break
     return todo
+
+  @staticmethod
+  def _smaller_rows(size: int, devices: int) -> list[int]:
+    """The smaller batches (rows, whole per device) a batch of `size` runs its later work in, smallest first. On a
+    CPU an evaluation costs about linearly in rows, so a quarter and a sixteenth of the batch; on a GPU a loop trip
+    costs about as much for a few rows as for a few dozen, so one size, an eighth, and fewer programs to compile."""
+    fractions = (16, 4) if jax.default_backend() == "cpu" else (8,)
+    rows = (-(-size // f) for f in fractions)
+    return sorted({r + (-r % devices) for r in rows} - {size})
+
+  def _call_rows(self, count: int, size: int, devices: int) -> int:
+    """The rows to solve `count` of a batch's `size` problems in: the smallest of `_smaller_rows` they fit, else
+    the batch's."""
+    return next((rows for rows in self._smaller_rows(size, devices) if count <= rows), size)
+
+  def _solve_rows(self, problems: trajopt.PlanningProblem, batch: scene_lib.Scene, todo: list[int], rows: int,
+                  attempt: int, stage: int | None, outcome: list[_Outcome], devices: int) -> list[int]:
+    """One call of the method on problems `todo` (padded to `rows` with copies of the last), confirmed; updates
+    their outcomes and returns the ones the optimiser accepted no candidate for."""
+    size = problems.start.shape[0]
+    index = np.array(todo + todo[-1:] * (rows - len(todo)))  # repeated to a compiled shape: the same programs
+    batch_problems = problems
+    if rows != size or todo != list(range(len(todo))):
+      batch_problems = jax.tree.map(lambda x: x[index], problems)
+      if devices > 1:
+        batch_problems = jax.device_put(batch_problems, self._split)
+    begin = time.perf_counter()
+    result, candidates = self.method.solve(batch_problems, attempt, stage=stage)
+    # On the host, so that the per-problem work below runs once, not on every device of a split batch.
+    trajectories = jax.device_get(self._best(result, candidates, batch_problems))
+    solve_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
+    success, iterations = np.asarray(result.success), np.asarray(result.iterations)
+    routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
+    begin = time.perf_counter()
+    # (rows past len(todo) are the batch's padding: never confirmed)
+    scenes, accepted = jax.tree.map(lambda x: x[index], batch), success & (np.arange(rows) < len(todo))
+    confirmed = self._confirm(scenes, trajectories, accepted)
+    trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
+                                            confirmed)
+    confirm_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
+    for j, i in enumerate(todo):
+      states, verdict, reason = confirmed[j]
+      if not routed[j]:
+        reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
+      o = outcome[i]
+      outcome[i] = _Outcome(jax.tree.map(lambda x: x[j], trajectories), states, verdict, reason,
+                            o.time_ms + solve_ms + confirm_ms, o.iterations + int(iterations[j]), attempt,
+                            self.method.name)
+    return [i for j, i in enumerate(todo) if not success[j]]
 
   def _ompl_round(self, problem: trajopt.PlanningProblem, scene: scene_lib.Scene, o: _Outcome):
     """Re-plans a failed problem with the OMPL-seeded optimiser, in place; a failure keeps both reasons."""

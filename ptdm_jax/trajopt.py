@@ -45,6 +45,9 @@ class TrajOptConfig:
   # While none of them passes, the next `survivors` by screened cost run on in turn, up to this many groups in all
   # (0: until every candidate has run): a failure costs more time, a success as much as before.
   survivor_groups: int = 1
+  # The groups before this one count as tried and failed, left at their screened state: a planner runs a batch's
+  # later groups apart, for only the problems whose first group failed (see `planner.Planner`).
+  first_group: int = 0
   # Polishing: once a candidate is accepted, it alone runs on for up to this many iterations, until its cost improves
   # by less than `polish_fraction` per check; its latest checked point that passes, if no slower, replaces it.
   # An early `converged_fraction` finds a plan fast; polishing shortens it at one candidate's cost per evaluation.
@@ -543,15 +546,15 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   search = restart(_Search(x, jnp.zeros(num_candidates, x.dtype), zeros, zeros, jnp.zeros(num_candidates, x.dtype),
                            memory, memory, memory[..., 0]))
   state = start(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init))
+  groups = survivor_group_count(config, num_candidates)
+  if not config.first_group < groups:
+    raise ValueError(f"first_group: {config.first_group} is not below the {groups} survivor groups of "
+                     f"{num_candidates} candidates")
   if 0 < config.survivors < num_candidates:
     screened = run(state, candidates, config.screen_iterations, config.screen_iterations)  # one block
     # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
     # remains the answer if no survivor passes.
     ranked = jnp.argsort(screened.cost)
-    # Every candidate in some group: a last group short of `survivors` is filled from the one before it (the slice
-    # below stops at the end), whose failed candidates run on from where they stopped.
-    groups = -(-num_candidates // config.survivors)
-    groups = min(config.survivor_groups, groups) if config.survivor_groups else groups
     rank = jnp.argsort(ranked)
     tried = lambda group: rank < group * config.survivors  # the candidates the first `group` groups ran on
 
@@ -569,9 +572,9 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
     def another(carry):
       _, assessment, _, group = carry
-      return (group == 0) | ((group < groups) & ~jnp.any(assessment.feasible & tried(group)))
+      return (group == config.first_group) | ((group < groups) & ~jnp.any(assessment.feasible & tried(group)))
 
-    first = (screened, screened.assessment, screened.iteration, jnp.asarray(0))
+    first = (screened, screened.assessment, screened.iteration, jnp.asarray(config.first_group))
     progress, assessment, iterations, group = jax.lax.while_loop(another, attempt, first)
     ran = tried(group)
     # The candidates that did not run on are measured only when none that did passes, to give the answer then.
@@ -588,6 +591,16 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
         lambda: (x, assessment, jnp.asarray(0)))
     iterations, best = iterations + polished, _best(assessment)
   return Result(unravel_all(x), assessment, best, jnp.any(assessment.feasible), iterations)
+
+
+def survivor_group_count(config: TrajOptConfig, num_candidates: int) -> int:
+  """How many survivor groups of `num_candidates` candidates `optimize` may run in turn (1 without screening)."""
+  if not 0 < config.survivors < num_candidates:
+    return 1
+  # Every candidate in some group: a last group short of `survivors` is filled from the one before it (`optimize`'s
+  # slice stops at the end), whose failed candidates run on from where they stopped.
+  groups = -(-num_candidates // config.survivors)
+  return min(config.survivor_groups, groups) if config.survivor_groups else groups
 
 
 def latest_passing(points: jax.Array, count: jax.Array, last: jax.Array, checked: Any, measure: Callable,

@@ -117,6 +117,15 @@ def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
                          config)
   assert bool(handed_over.success) and int(handed_over.best) in (1, 2), handed_over.best
   assert float(handed_over.assessment.duration[handed_over.best]) <= 1.10 * STRAIGHT_OPTIMUM
+  # The second group run apart, as a planner runs a batch's later groups: the same plan in as many iterations (the
+  # first group, inactive, ran none).
+  apart = optimize(problem, params, dataclasses.replace(candidates, active=jnp.array([False, True, True, True])),
+                   dataclasses.replace(config, first_group=1))
+  assert bool(apart.success) and int(apart.best) == int(handed_over.best)
+  assert float(apart.assessment.duration[apart.best]) == float(handed_over.assessment.duration[handed_over.best])
+  assert int(apart.iterations) == int(handed_over.iterations)
+  with pytest.raises(ValueError, match="first_group"):
+    optimize(problem, params, candidates, dataclasses.replace(config, first_group=2))
 
 
 def test_every_candidate_gets_a_survivor_group():
