@@ -224,7 +224,7 @@ class LearnedMethod(Method):
     self.sampler, self.num_samples, self.spacings, self.attempts = sampler, num_samples, tuple(spacings), attempts
     self.ddpm_steps = self.model_config.diffusion.ddpm_sample_steps if ddpm_steps is None else ddpm_steps
     self.config, self.key, self.route_seeds, self.spread = trajopt_config, jax.random.key(seed), route_seeds, spread
-    routes = classical.ClassicalConfig()
+    routes = classical.ClassicalConfig()  # the candidates as `_seed_one` makes them
     num_candidates = num_samples * len(spacings) + (routes.num_base_paths * len(routes.arm_seeds) if route_seeds else 0)
     self.stages = 2 if trajopt.survivor_group_count(trajopt_config, num_candidates) > 1 else 1
     self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None, None)))
@@ -318,7 +318,8 @@ FALLBACKS = (None, "classical", "ompl")
 
 
 class Planner:
-  """Plans batches of problems with one method; compiled once per (capacity bucket, batch size).
+  """Plans batches of problems with one method; compiled once per (capacity bucket, batch size), and in a batch for
+  the smaller batches its later work runs in (`_rounds`).
 
   A batch of at least `devices` problems (default: all local devices) is split over them: the problems are
   placed along a 1-D mesh and the compiler partitions the method's vmapped solve; a batch that does not
