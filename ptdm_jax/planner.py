@@ -463,9 +463,8 @@ class Planner:
     confirmed."""
     if self.confirm == "exact":
       size = self._batch_size(len(scenes))
-      devices = self._split.mesh.size if len(scenes) >= self._split.mesh.size else 1
       # The OMPL fallback confirms its plans one at a time; a batch's later work, in `_smaller_rows`.
-      smaller = self._smaller_rows(size, devices) if self.method.stages > 1 or self.method.attempts > 1 else []
+      smaller = self._later_rows(size, self._devices(len(scenes)))
       capacity = scene_lib.common_capacity(scenes, self.min_capacity)  # the whole batch's, in fewer rows too
       for rows in {size, *smaller, *((1,) if self.fallback == "ompl" else ())}:
         batch = scene_lib.pad_and_stack((scenes + scenes[-1:] * rows)[:rows], capacity)
@@ -475,17 +474,17 @@ class Planner:
     """Compiles the programs of a batch's later work (`_rounds`) that planning this batch once need not have run:
     the later stage in the batch's rows, and every stage that may run in `_smaller_rows`; it plans the first
     problems to do so, its outcomes dropped."""
-    problems, batch, devices = self._stack(scenes, starts, goals)
-    size = problems.start.shape[0]
-    if size == 1 or isinstance(self.method, OmplMethod):
-      return
+    size, devices = self._batch_size(len(scenes)), self._devices(len(scenes))
     staged, later_rounds = self.method.stages > 1, self.method.attempts > 1
-    work = [(size, 1)] if staged else []
-    for rows in self._smaller_rows(size, devices):
+    work = [(size, 1)] if staged and size > 1 else []
+    for rows in self._later_rows(size, devices):
       if staged:
         work += [(rows, 0), (rows, 1)] if later_rounds else [(rows, 1)]
-      elif later_rounds:
+      else:
         work.append((rows, None))
+    if not work:
+      return
+    problems, batch, _ = self._stack(scenes, starts, goals)
     scratch = [_Outcome() for _ in range(size)]
     for rows, stage in work:
       self._solve_rows(problems, batch, list(range(rows)), rows, 0, stage, scratch, devices)
@@ -497,7 +496,7 @@ class Planner:
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
     batch = scene_lib.pad_and_stack(scenes, self.min_capacity)
     inputs = (batch, starts, goals)
-    devices = self._split.mesh.size if n >= self._split.mesh.size else 1
+    devices = self._devices(n)
     if devices > 1:  # padded to a multiple of the devices with copies of the last problem
       repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], self._batch_size(n) - n, 0)])
       inputs = jax.device_put(jax.tree.map(repeat_last, inputs), self._split)
@@ -550,6 +549,15 @@ class Planner:
       if not todo:
         break
     return todo
+
+  def _devices(self, n: int) -> int:
+    """The devices a batch of n problems is split over: all of the mesh's, or one for fewer problems than that."""
+    return self._split.mesh.size if n >= self._split.mesh.size else 1
+
+  def _later_rows(self, size: int, devices: int) -> list[int]:
+    """`_smaller_rows` where the method has later work in a batch (a later stage or round), else none."""
+    later = self.method.stages > 1 or self.method.attempts > 1
+    return self._smaller_rows(size, devices) if size > 1 and later else []
 
   @staticmethod
   def _smaller_rows(size: int, devices: int) -> list[int]:

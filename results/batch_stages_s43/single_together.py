@@ -53,11 +53,11 @@ def main(argv=None) -> int:
 
   def run(variant, i):
     p = problems[i]
-    batch, _, _ = planner._stack([p.scene], [p.start], [p.goal])
+    prepared, _, _ = planner._stack([p.scene], [p.start], [p.goal])
     walls = []
     for _ in range(args.repeats):
       begin = time.perf_counter()
-      results = jax.block_until_ready(variants[variant](planner.method, batch))
+      results = jax.block_until_ready(variants[variant](planner.method, prepared))
       walls.append(time.perf_counter() - begin)
     last = results[-1]
     best = int(last.best[0])
