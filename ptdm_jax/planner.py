@@ -105,9 +105,9 @@ class Method:
   """A planning method: `solve(problems, attempt)` maps a batch of PlanningProblems to optimiser results.
 
   A method with `attempts` > 1 has other candidates to offer: the planner solves the problems that attempt 0
-  failed again with attempt 1, and so on. A method of 2 `stages` can split an attempt in two: `stage=0` runs its
-  optimiser's first survivor group alone, `stage=1` the later groups alone, and the planner gives stage 1 only the
-  problems that stage 0 failed (`stage=None` runs both in one call).
+  failed again with attempt 1, and so on. A method of 2 `stages` splits an attempt in two: `stage=0` runs its
+  optimiser's screened survivors alone, `stage=1` every candidate together, and the planner gives stage 1 only the
+  problems that stage 0 failed.
   """
 
   name: str
@@ -115,7 +115,7 @@ class Method:
   stages: int = 1
 
   def solve(self, problems: trajopt.PlanningProblem, attempt: int = 0,
-            stage: int | None = None) -> tuple[trajopt.Result, trajopt.Candidate]:
+            stage: int = 0) -> tuple[trajopt.Result, trajopt.Candidate]:
     raise NotImplementedError
 
   def replicate(self, sharding: jax.sharding.Sharding) -> None:
@@ -132,7 +132,7 @@ class ClassicalMethod(Method):
     self.config = config
     self._solve = jax.jit(vmap_unless_single(classical.plan, (0, None)), static_argnums=1)
 
-  def solve(self, problems, attempt=0, stage=None):
+  def solve(self, problems, attempt=0, stage=0):
     out = self._solve(problems, self.config)
     return out.result, out.candidates
 
@@ -169,8 +169,12 @@ def given_options(method: str, route_seeds: bool | None = None, spread: float | 
 # whose accepted plans stopped passing; results/polish_cpu_s17), then 1.13 -> 1.07 for 214 -> 254 ms with 200, and
 # 1.06 when the polish keeps its checked points (results/polish_cpu_s23). While no survivor passes, the next 2 by
 # cost run on, until every candidate has: on 150 CPU problems S.R. 0.89 -> 0.92, the same plans and median T.P.
-# where the first 2 pass, a refusal ~2 s instead of ~0.5 s (results/survivor_groups_cpu_s18).
-LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, survivor_groups=0, polish_iterations=200)
+# where the first 2 pass, a refusal ~2 s instead of ~0.5 s (results/survivor_groups_cpu_s18). Since session 44, where
+# the first 2 pass none, every candidate runs on together from its seed instead (the method's stage 1): one query
+# at a time on 200 CPU problems 183 against 181 solved, as fast, the tail's iterations 2,840 -> 1,200
+# (results/single_together_s44); in batches of 16 on the CPU 122 against 119 of 128 solved, at batch 128 on an H200
+# 1.06x the plans/s (results/batch_stages_s43, results/gpu_h200_s44).
+LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, polish_iterations=200)
 
 
 def shipped_checkpoint(method: str, family: str) -> str:
@@ -226,7 +230,7 @@ class LearnedMethod(Method):
     self.config, self.key, self.route_seeds, self.spread = trajopt_config, jax.random.key(seed), route_seeds, spread
     routes = classical.ClassicalConfig()  # the candidates as `_seed_one` makes them
     num_candidates = num_samples * len(spacings) + (routes.num_base_paths * len(routes.arm_seeds) if route_seeds else 0)
-    self.stages = 2 if trajopt.survivor_group_count(trajopt_config, num_candidates) > 1 else 1
+    self.stages = 2 if 0 < trajopt_config.survivors < num_candidates else 1  # screened: stage 1, all together
     self._seed = jax.jit(vmap_unless_single(self._seed_one, (None, 0, None, None)))
     self._sample = jax.jit(lambda model, problems, key, n: jax.vmap(self._sample_one, (None, 0, None, None, None))(
         model, problems, key, n, 0), static_argnums=3)
@@ -259,15 +263,14 @@ class LearnedMethod(Method):
                                         (route_params, routes))
     return params, candidates
 
-  def solve(self, problems, attempt=0, stage=None):
+  def solve(self, problems, attempt=0, stage=0):
     split = len(problems.start.sharding.device_set) > 1
     # A retry draws fresh noise as well (DDPM's only source of new candidates); the rank offset is traced,
     # so every attempt runs the same program.
     key = jax.random.fold_in(self.key, attempt) if attempt else self.key
     params, candidates = self._seed(self._replicated if split else self.model, problems, key,
                                     jnp.int32(attempt * self.num_samples))
-    config = self.config if stage is None else dataclasses.replace(
-        self.config, survivor_groups=1 if stage == 0 else self.config.survivor_groups, first_group=stage)
+    config = dataclasses.replace(self.config, survivors=0) if stage == 1 else self.config
     return _optimize_candidates(problems, params, candidates, config), candidates
 
   def replicate(self, sharding):
@@ -475,13 +478,10 @@ class Planner:
     the later stage in the batch's rows, and every stage that may run in `_smaller_rows`; it plans the first
     problems to do so, its outcomes dropped."""
     size, devices = self._batch_size(len(scenes)), self._devices(len(scenes))
-    staged, later_rounds = self.method.stages > 1, self.method.attempts > 1
-    work = [(size, 1)] if staged and size > 1 else []
-    for rows in self._later_rows(size, devices):
-      if staged:
-        work += [(rows, 0), (rows, 1)] if later_rounds else [(rows, 1)]
-      else:
-        work.append((rows, None))
+    stages, later_rounds = range(self.method.stages), self.method.attempts > 1
+    work = [(size, stage) for stage in stages[1:]]
+    for rows in self._later_rows(size, devices):  # a later stage, and with later rounds the first stage too
+      work += [(rows, stage) for stage in stages if stage or later_rounds]
     if not work:
       return
     problems, batch, _ = self._stack(scenes, starts, goals)
@@ -532,16 +532,15 @@ class Planner:
     """Solves problems `todo` with the method, round after round (its attempts), each round the ones still failing;
     updates their outcomes (times and iterations add up) and returns the ones that failed every round.
 
-    In a batch, a round of a 2-stage method runs its first survivor group for all its problems, then the later
-    groups for only those the first left without an accepted candidate; the later work (that, and rounds after the
-    first) runs in a smaller batch where it fits (`_smaller_rows`). Under a vmap every loop runs as long as its slowest
-    problem, so one problem that needs every group or round would otherwise hold the whole batch for them."""
+    A round of a 2-stage method runs its screened survivors for all its problems, then every candidate together
+    for only those the first left without an accepted candidate. In a batch the later work (that, and rounds after
+    the first) runs in a smaller batch where it fits (`_smaller_rows`): under a vmap every loop runs as long as its
+    slowest problem, so one problem that needs it would otherwise hold the whole batch for it."""
     size, method = problems.start.shape[0], self.method
-    stages = (0, 1) if size > 1 and method.stages > 1 else (None,)
     for attempt in range(method.attempts):
       unaccepted = todo
-      for stage in stages:
-        rows = size if attempt == 0 and not stage else self._call_rows(len(unaccepted), size, devices)
+      for stage in range(method.stages):
+        rows = size if attempt == 0 and stage == 0 else self._call_rows(len(unaccepted), size, devices)
         unaccepted = self._solve_rows(problems, batch, unaccepted, rows, attempt, stage, outcome, devices)
         if not unaccepted:
           break
@@ -574,7 +573,7 @@ class Planner:
     return next((rows for rows in self._smaller_rows(size, devices) if count <= rows), size)
 
   def _solve_rows(self, problems: trajopt.PlanningProblem, batch: scene_lib.Scene, todo: list[int], rows: int,
-                  attempt: int, stage: int | None, outcome: list[_Outcome], devices: int) -> list[int]:
+                  attempt: int, stage: int, outcome: list[_Outcome], devices: int) -> list[int]:
     """One call of the method on problems `todo` (padded to `rows` with copies of the last), confirmed; updates
     their outcomes and returns the ones the optimiser accepted no candidate for."""
     size = problems.start.shape[0]

@@ -39,15 +39,11 @@ class TrajOptConfig:
   # A feasible candidate is accepted once its cost improves by less than this fraction per check.
   converged_fraction: float = 1e-3
   # Screening: after one block of `screen_iterations` and its check, only the `survivors` candidates of least
-  # cost run on (0 keeps all): on a CPU each evaluation costs about linearly in candidates.
+  # cost run on (0 keeps all): on a CPU each evaluation costs about linearly in candidates. Where none of them
+  # passes, the others' screened states are measured for an answer; a planner then runs every candidate together
+  # (`survivors=0`) in a second call for those problems alone (`planner.Planner`).
   survivors: int = 0
   screen_iterations: int = 20
-  # While none of them passes, the next `survivors` by screened cost run on in turn, up to this many groups in all
-  # (0: until every candidate has run): a failure costs more time, a success as much as before.
-  survivor_groups: int = 1
-  # The groups before this one count as tried and failed, left at their screened state: a planner runs a batch's
-  # later groups apart, for only the problems whose first group failed (see `planner.Planner`).
-  first_group: int = 0
   # Polishing: once a candidate is accepted, it alone runs on for up to this many iterations, until its cost improves
   # by less than `polish_fraction` per check; its latest checked point that passes, if no slower, replaces it.
   # An early `converged_fraction` finds a plan fast; polishing shortens it at one candidate's cost per evaluation.
@@ -546,37 +542,20 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   search = restart(_Search(x, jnp.zeros(num_candidates, x.dtype), zeros, zeros, jnp.zeros(num_candidates, x.dtype),
                            memory, memory, memory[..., 0]))
   state = start(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init))
-  groups = survivor_group_count(config, num_candidates)
-  if not config.first_group < groups:
-    raise ValueError(f"first_group: {config.first_group} is not below the {groups} survivor groups of "
-                     f"{num_candidates} candidates")
   if 0 < config.survivors < num_candidates:
     screened = run(state, candidates, config.screen_iterations, config.screen_iterations)  # one block
     # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
     # remains the answer if no survivor passes.
-    ranked = jnp.argsort(screened.cost)
-    rank = jnp.argsort(ranked)
-    tried = lambda group: rank < group * config.survivors  # the candidates the first `group` groups ran on
-
-    def attempt(carry):
-      """The next `survivors` candidates by screened cost run on from the screen."""
-      progress, assessment, iterations, group = carry
-      keep = jax.lax.dynamic_slice(ranked, (group * config.survivors,), (config.survivors,))
-      pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
-      put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
-      part = pick(progress._replace(iteration=None))._replace(iteration=jnp.asarray(0))  # None: not picked
-      kept = run(part, pick(candidates), config.max_iterations - config.screen_iterations, config.check_every)
-      progress = progress._replace(search=put(progress.search, kept.search), multiplier=put(progress.multiplier,
-                                   kept.multiplier), penalty=put(progress.penalty, kept.penalty))
-      return progress, put(assessment, complete(kept, pick(candidates))), iterations + kept.iteration, group + 1
-
-    def another(carry):
-      _, assessment, _, group = carry
-      return (group == config.first_group) | ((group < groups) & ~jnp.any(assessment.feasible & tried(group)))
-
-    first = (screened, screened.assessment, screened.iteration, jnp.asarray(config.first_group))
-    progress, assessment, iterations, group = jax.lax.while_loop(another, attempt, first)
-    ran = tried(group)
+    keep = jnp.argsort(screened.cost)[:config.survivors]
+    ran = jnp.zeros(num_candidates, bool).at[keep].set(True)
+    pick = lambda tree: jax.tree.map(lambda a: a[keep], tree)
+    put = lambda whole, part: jax.tree.map(lambda a, b: a.at[keep].set(b), whole, part)
+    part = pick(screened._replace(iteration=None))._replace(iteration=jnp.asarray(0))  # None: not picked
+    kept = run(part, pick(candidates), config.max_iterations - config.screen_iterations, config.check_every)
+    progress = screened._replace(search=put(screened.search, kept.search), multiplier=put(screened.multiplier,
+                                 kept.multiplier), penalty=put(screened.penalty, kept.penalty))
+    assessment = put(screened.assessment, complete(kept, pick(candidates)))
+    iterations = screened.iteration + kept.iteration
     # The candidates that did not run on are measured only when none that did passes, to give the answer then.
     assessment = jax.lax.cond(
         jnp.any(assessment.feasible & ran), lambda: assessment,
@@ -591,16 +570,6 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
         lambda: (x, assessment, jnp.asarray(0)))
     iterations, best = iterations + polished, _best(assessment)
   return Result(unravel_all(x), assessment, best, jnp.any(assessment.feasible), iterations)
-
-
-def survivor_group_count(config: TrajOptConfig, num_candidates: int) -> int:
-  """How many survivor groups of `num_candidates` candidates `optimize` may run in turn (1 without screening)."""
-  if not 0 < config.survivors < num_candidates:
-    return 1
-  # Every candidate in some group: a last group short of `survivors` is filled from the one before it (`optimize`'s
-  # slice stops at the end), whose failed candidates run on from where they stopped.
-  groups = -(-num_candidates // config.survivors)
-  return min(config.survivor_groups, groups) if config.survivor_groups else groups
 
 
 def latest_passing(points: jax.Array, count: jax.Array, last: jax.Array, checked: Any, measure: Callable,

@@ -65,7 +65,7 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
   enclosed one, with the time and iterations of both rounds counted."""
   method, solve, rounds = ptdm_planner.method, ptdm_planner.method.solve, []
 
-  def first_round_fails(problems, attempt=0, stage=None):
+  def first_round_fails(problems, attempt=0, stage=0):
     result, candidates = solve(problems, attempt, stage)
     params = np.concatenate([np.ravel(x) for x in jax.tree.leaves(result.params)])
     rounds.append((attempt, params, np.asarray(result.iterations)))
@@ -98,7 +98,7 @@ def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
   assert planner_lib.given_options("ptdm-hybrid", False, 0.0) == {"route_seeds": False, "spread": 0.0}
   assert planner_lib.given_options("atdm", True, 0.5) == {"route_seeds": True}
 
-  def recorded(problems, attempt=0, stage=None):
+  def recorded(problems, attempt=0, stage=0):
     result, candidates = solve(problems, attempt, stage)
     rounds.append((attempt, np.asarray(candidates.active)))
     return result, candidates
@@ -114,20 +114,20 @@ def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
   assert active[:, :6].all() and not later[:, 6:].any()
 
 
-def test_a_batch_runs_its_later_survivor_groups_apart(smoke_run, monkeypatch):
-  """In a batch, a round's first survivor group runs for every problem and the later groups only for the problem it
-  left without a plan, in a batch of one row, compiled beforehand by `compile_later_work`; the plans are those of
-  one problem at a time (both stages in one call), the iterations of both stages added up."""
-  config = dataclasses.replace(FULL_DESCENT, survivors=2, survivor_groups=0)  # 3 x 2 candidates: 3 groups
+def test_a_round_runs_every_candidate_together_only_where_its_survivors_fail(smoke_run, monkeypatch):
+  """A round's screened survivors run for every problem, and every candidate together only for the problem they
+  left without a plan: in a batch, in a batch of one row, compiled beforehand by `compile_later_work`; the plans
+  and iterations are those of one problem at a time, which takes the same two stages."""
+  config = dataclasses.replace(FULL_DESCENT, survivors=2)  # 3 x 2 candidates, 2 survivors
   planner = planner_lib.Planner("ptdm", checkpoint=smoke_run[1], num_samples=3, trajopt_config=config,
                                 min_capacity=CAPACITY)  # the easy scene padded as the enclosed one: the same programs
   method, solve, calls = planner.method, planner.method.solve, []
   assert method.stages == 2
-  _plan(planner, [EASY, EASY])  # a warm-up whose problems need no later groups
+  _plan(planner, [EASY, EASY])  # a warm-up whose problems need no second stage
   planner.compile_later_work(*zip(EASY, EASY))
   compiled = planner_lib._optimize_candidates._cache_size()
 
-  def recorded(problems, attempt=0, stage=None):
+  def recorded(problems, attempt=0, stage=0):
     result, candidates = solve(problems, attempt, stage)
     calls.append((stage, problems.start.shape[0], np.asarray(result.iterations)))
     return result, candidates
@@ -138,19 +138,19 @@ def test_a_batch_runs_its_later_survivor_groups_apart(smoke_run, monkeypatch):
   assert [c[:2] for c in calls] == [(0, 2), (1, 1)]
   assert enclosed.info["iterations"] == calls[0][2][1] + calls[1][2][0]
   (easy_alone,), (enclosed_alone,) = _plan(planner, [EASY]), _plan(planner, [ENCLOSED])
-  assert [c[:2] for c in calls[2:]] == [(None, 1), (None, 1)]
+  assert [c[:2] for c in calls[2:]] == [(0, 1), (0, 1), (1, 1)]
   _check_plan(easy, EASY[0])
   np.testing.assert_allclose(easy_alone.duration_s, easy.duration_s, rtol=0.01)
   assert not enclosed.success and not enclosed_alone.success
-  # every group ran to the limit either way; stage 1 ran the screen again
-  assert enclosed.info["iterations"] == enclosed_alone.info["iterations"] + config.screen_iterations
+  # the same two stages either way: the screen and survivors, then all together from the seeds
+  assert enclosed.info["iterations"] == enclosed_alone.info["iterations"] > config.max_iterations
 
 
 def _every_round_fails(method, monkeypatch):
   """The method, its every round's verdict made a failure (its plans are still made)."""
   solve = method.solve
 
-  def every_round_fails(problems, attempt=0, stage=None):
+  def every_round_fails(problems, attempt=0, stage=0):
     result, candidates = solve(problems, attempt, stage)
     return result._replace(success=result.success & False), candidates
 

@@ -99,7 +99,7 @@ def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
   # least at the screen and is kept alone, and must still reach the trapezoidal optimum. The detours keep their
   # screened state.
   scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
-  config = dataclasses.replace(CONFIG.trajopt, survivors=1, survivor_groups=2)
+  config = dataclasses.replace(CONFIG.trajopt, survivors=1)
   seeds = [_seed(lambda x, bulge=bulge: bulge * (1.0 - (x / 2.5) ** 2), problem, config)
            for bulge in (0.0, 1.5, -1.5, 2.5)]
   params, candidates = jax.tree.map(lambda *a: jnp.stack(a), *seeds)
@@ -108,37 +108,19 @@ def test_screening_keeps_the_straight_seed_and_reaches_the_optimum():
   assert bool(result.success) and int(result.best) == 0
   assert float(result.assessment.duration[0]) <= 1.10 * STRAIGHT_OPTIMUM
   assert result.params.interior.shape[0] == 4 and np.all(np.isfinite(np.asarray(result.params.interior)))
-  # the detours stopped after the screen, longer than the straight drive (the first group passed: no second)
+  # the detours stopped after the screen, longer than the straight drive
   assert np.all(np.asarray(result.assessment.duration[1:]) > float(result.assessment.duration[0]))
 
   # The straight seed marked inactive (never accepted, like a padding candidate) survives the screen and cannot
-  # pass: the second group, the next seed by cost (a 1.5 m detour), runs on and straightens to the optimum too.
-  handed_over = optimize(problem, params, dataclasses.replace(candidates, active=jnp.array([False, True, True, True])),
-                         config)
-  assert bool(handed_over.success) and int(handed_over.best) in (1, 2), handed_over.best
-  assert float(handed_over.assessment.duration[handed_over.best]) <= 1.10 * STRAIGHT_OPTIMUM
-  # The second group run apart, as a planner runs a batch's later groups: the same plan in as many iterations (the
-  # first group, inactive, ran none).
-  apart = optimize(problem, params, dataclasses.replace(candidates, active=jnp.array([False, True, True, True])),
-                   dataclasses.replace(config, first_group=1))
-  assert bool(apart.success) and int(apart.best) == int(handed_over.best)
-  assert float(apart.assessment.duration[apart.best]) == float(handed_over.assessment.duration[handed_over.best])
-  assert int(apart.iterations) == int(handed_over.iterations)
-  with pytest.raises(ValueError, match="first_group"):
-    optimize(problem, params, candidates, dataclasses.replace(config, first_group=2))
-
-
-def test_every_candidate_gets_a_survivor_group():
-  # 3 candidates in groups of 2: only the costliest seed (the widest detour) can pass, so the search must reach a
-  # last group that is short of 2 candidates.
-  scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
-  config = dataclasses.replace(CONFIG.trajopt, survivors=2, survivor_groups=0)
-  seeds = [_seed(lambda x, bulge=bulge: bulge * (1.0 - (x / 2.5) ** 2), problem, config) for bulge in (0.0, 1.0, 2.5)]
-  params, candidates = jax.tree.map(lambda *a: jnp.stack(a), *seeds)
-  candidates = dataclasses.replace(candidates, active=jnp.array([False, False, True]))
-  result = jax.jit(trajopt.optimize, static_argnums=3)(problem, params, candidates, config)
-  assert bool(result.success) and int(result.best) == 2
-  _check_independently(scene, trajopt.best_trajectory(result, candidates, problem))
+  # pass: the others are measured where the screen left them, for an answer; every candidate run on together (a
+  # planner's second stage) straightens a detour to the optimum.
+  inactive = dataclasses.replace(candidates, active=jnp.array([False, True, True, True]))
+  screened_only = optimize(problem, params, inactive, config)
+  assert not bool(screened_only.assessment.feasible[0])
+  assert np.all(np.isfinite(np.asarray(screened_only.assessment.duration)))
+  together = optimize(problem, params, inactive, dataclasses.replace(config, survivors=0))
+  assert bool(together.success) and int(together.best) in (1, 2), together.best
+  assert float(together.assessment.duration[together.best]) <= 1.10 * STRAIGHT_OPTIMUM
 
 
 def test_polishing_shortens_the_accepted_plan():
