@@ -578,11 +578,11 @@ class Planner:
     their outcomes and returns the ones the optimiser accepted no candidate for."""
     size = problems.start.shape[0]
     index = np.array(todo + todo[-1:] * (rows - len(todo)))  # repeated to a compiled shape: the same programs
-    # Rows are gathered only where the call's are not the batch's first (never for a single query): an eager gather
+    # Rows are gathered only where the call's are not the first ones (never for a single query): an eager gather
     # costs ~0.3 ms a leaf on a CPU, 3.7-6.2 ms for a Mixed scene's 14 (results/planner_parts_s44).
-    gather = rows != size or todo != list(range(len(todo)))
+    first_rows = todo == list(range(len(todo)))
     batch_problems = problems
-    if gather:
+    if rows != size or not first_rows:
       batch_problems = jax.tree.map(lambda x: x[index], problems)
       if devices > 1:
         batch_problems = jax.device_put(batch_problems, self._split)
@@ -594,8 +594,8 @@ class Planner:
     success, iterations = np.asarray(result.success), np.asarray(result.iterations)
     routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
     begin = time.perf_counter()
-    # (rows past len(todo) are the batch's padding: never confirmed)
-    scenes = jax.tree.map(lambda x: x[index], batch) if gather else batch
+    # (rows past len(todo) are padding, never confirmed; a batch split over devices pads its problems, not its scenes)
+    scenes = batch if first_rows and batch.box_mask.shape[0] == rows else jax.tree.map(lambda x: x[index], batch)
     accepted = success & (np.arange(rows) < len(todo))
     confirmed = self._confirm(scenes, trajectories, accepted)
     trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
