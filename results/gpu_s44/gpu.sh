@@ -13,11 +13,11 @@ case ${1:-} in
   parts)
     for method in classical ptdm; do
       echo "### $(date -u +%T) a single query's parts: $method, 20 Mixed problems"
-      timeout 150 python3 results/planner_parts_s44/parts.py --method $method --family mixed --num 20 --out "$OUT" \
+      timeout 120 python3 results/planner_parts_s44/parts.py --method $method --family mixed --num 20 --out "$OUT" \
         2>&1 | quiet 12
     done
     echo "### $(date -u +%T) mixed: ptdm,ptdm-hybrid, 100 problems"
-    timeout 260 python3 -m experiments.benchmark --families mixed --methods ptdm,ptdm-hybrid --num 100 --attempts 2 \
+    timeout 300 python3 -m experiments.benchmark --families mixed --methods ptdm,ptdm-hybrid --num 100 --attempts 2 \
       --sample-counts= --sweep-problems 0 --out "$OUT/mixed100" 2>&1 | quiet 6 ;;
   *) echo "usage: gpu.sh parts"; exit 2 ;;
 esac
