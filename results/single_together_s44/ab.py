@@ -3,6 +3,9 @@ against all candidates together (session 43's batch finding), same process, inte
 
   PYTHONPATH=. python results/single_together_s44/ab.py --family mixed --num 200 --out DIR
 
+It runs against the planner as it was before the change (commit 73dd9c3: its `solve(problems, attempt, stage=0)`
+ran the first survivor group alone); at later commits `in_turn` no longer exists.
+
 `in_turn`: `Planner.plan` as it is: one call per round that screens 10 candidates, runs the best 2 on, and while
 none passes the next 2, up to all 5 groups, then polishes the accepted one. `together`: per round, the first group
 alone (stage 0); where it accepts nothing, a second call in which every candidate runs on together from its seed
@@ -22,8 +25,8 @@ from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 
 
-def make_planner(variant: str, family: str) -> planner_lib.Planner:
-  planner = planner_lib.Planner("ptdm", family=family, attempts=2)
+def make_planner(variant: str, family: str, method: str) -> planner_lib.Planner:
+  planner = planner_lib.Planner(method, family=family, attempts=2)
   planner.compiling = False  # while True, `together` makes its second call even where the first passes
   method = planner.method
   if variant == "together":
@@ -49,18 +52,19 @@ def make_planner(variant: str, family: str) -> planner_lib.Planner:
 def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
   parser.add_argument("--family", default="mixed")
+  parser.add_argument("--method", default="ptdm", help="a learned method: ptdm, ptdm-hybrid, atdm, ...")
   parser.add_argument("--num", type=int, default=200)
   parser.add_argument("--variants", default="in_turn,together")
   parser.add_argument("--out", required=True)
   args = parser.parse_args(argv)
   problems = heldout.heldout_problems(args.family, args.num)
   variants = args.variants.split(",")
-  planners = {v: make_planner(v, args.family) for v in variants}
+  planners = {v: make_planner(v, args.family, args.method) for v in variants}
   for planner in planners.values():  # every capacity bucket's programs, the second call's included
     planner.compiling = True
     benchmarking.warm_up(planner, [[p] for p in problems])
     planner.compiling = False
-  result = {"family": args.family, "num": args.num, "seed": heldout.HELDOUT_SEED, "attempts": 2,
+  result = {"family": args.family, "method": args.method, "num": args.num, "seed": heldout.HELDOUT_SEED, "attempts": 2,
             "device": benchmarking.device_name(), "variants": {v: [] for v in variants}}
   for i, p in enumerate(tqdm(problems, file=sys.stderr)):
     for variant in variants:
@@ -74,7 +78,8 @@ def main(argv=None) -> int:
                      "plan_time_ms_median": float(np.median([r["plan_time_ms"] for r in rows]))}
                  for v, rows in result["variants"].items()}
       result["summary"] = summary
-      path = benchmarking.write_result(f"single_together_{args.family}_{args.num}", result, args.out)
+      name = f"single_together_{args.family}_{args.num}" + ("" if args.method == "ptdm" else f"_{args.method}")
+      path = benchmarking.write_result(name, result, args.out)
       print(i + 1, json.dumps(summary), file=sys.stderr)
   print(f"wrote {path}", file=sys.stderr)
   return 0
