@@ -172,8 +172,9 @@ def given_options(method: str, route_seeds: bool | None = None, spread: float | 
 # where the first 2 pass, a refusal ~2 s instead of ~0.5 s (results/survivor_groups_cpu_s18). Since session 44, where
 # the first 2 pass none, every candidate runs on together from its seed instead (the method's stage 1): one query
 # at a time on 200 CPU problems 183 against 181 solved, as fast, the tail's iterations 2,840 -> 1,200
-# (results/single_together_s44); in batches of 16 on the CPU 122 against 119 of 128 solved, at batch 128 on an H200
-# 1.06x the plans/s (results/batch_stages_s43, results/gpu_h200_s44).
+# (results/single_together_s44; ptdm-hybrid, 16 candidates: 198 against 199, its tail slower on the CPU); in batches
+# of 16 on the CPU 122 against 119 of 128 solved, at batch 128 on an H200 1.06x the plans/s (results/batch_stages_s43,
+# results/gpu_h200_s44).
 LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, polish_iterations=200)
 
 
