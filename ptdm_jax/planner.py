@@ -491,7 +491,8 @@ class Planner:
       self._solve_rows(problems, batch, list(range(rows)), rows, 0, stage, scratch, devices)
 
   def _stack(self, scenes, starts, goals) -> tuple[trajopt.PlanningProblem, scene_lib.Scene, int]:
-    """(prepared problems, padded scenes, devices the batch is split over) of problems i = 0..n-1."""
+    """(prepared problems, padded scenes, devices the batch is split over) of problems i = 0..n-1, both with the
+    batch's rows (`_batch_size`)."""
     n = len(scenes)
     starts = np.stack([robot_lib.check_state(s, "start") for s in starts]).astype(np.float32)
     goals = np.stack([robot_lib.check_state(g, "goal") for g in goals]).astype(np.float32)
@@ -499,8 +500,9 @@ class Planner:
     inputs = (batch, starts, goals)
     devices = self._devices(n)
     if devices > 1:  # padded to a multiple of the devices with copies of the last problem
-      repeat_last = lambda x: np.concatenate([x, np.repeat(np.asarray(x)[-1:], self._batch_size(n) - n, 0)])
-      inputs = jax.device_put(jax.tree.map(repeat_last, inputs), self._split)
+      repeat_last = lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], self._batch_size(n) - n, 0)])
+      inputs = jax.tree.map(repeat_last, inputs)
+      batch, inputs = inputs[0], jax.device_put(inputs, self._split)
     return jax.block_until_ready(prepare_batch(*inputs)), batch, devices
 
   def plan(self, scenes: list[scene_lib.Scene], starts, goals, ids: list[str] | None = None) -> list[PlanOutput]:
@@ -557,7 +559,7 @@ class Planner:
   def _later_rows(self, size: int, devices: int) -> list[int]:
     """`_smaller_rows` where the method has later work in a batch (a later stage or round), else none."""
     later = self.method.stages > 1 or self.method.attempts > 1
-    return self._smaller_rows(size, devices) if size > 1 and later else []
+    return self._smaller_rows(size, devices) if later else []  # none for a batch of one
 
   @staticmethod
   def _smaller_rows(size: int, devices: int) -> list[int]:
@@ -579,11 +581,11 @@ class Planner:
     their outcomes and returns the ones the optimiser accepted no candidate for."""
     size = problems.start.shape[0]
     index = np.array(todo + todo[-1:] * (rows - len(todo)))  # repeated to a compiled shape: the same programs
-    # Rows are gathered only where the call's are not the first ones (never for a single query): an eager gather
+    # Rows are gathered only where the call's are not the batch's (never for a single query): an eager gather
     # costs ~0.3 ms a leaf on a CPU, 3.7-6.2 ms for a Mixed scene's 14 (results/planner_parts_s44).
-    first_rows = todo == list(range(len(todo)))
+    gather = rows != size or todo != list(range(len(todo)))
     batch_problems = problems
-    if rows != size or not first_rows:
+    if gather:
       batch_problems = jax.tree.map(lambda x: x[index], problems)
       if devices > 1:
         batch_problems = jax.device_put(batch_problems, self._split)
@@ -595,8 +597,8 @@ class Planner:
     success, iterations = np.asarray(result.success), np.asarray(result.iterations)
     routed = np.any(np.asarray(candidates.active), axis=-1)  # only the classical planner leaves candidates out
     begin = time.perf_counter()
-    # (rows past len(todo) are padding, never confirmed; a batch split over devices pads its problems, not its scenes)
-    scenes = batch if first_rows and batch.box_mask.shape[0] == rows else jax.tree.map(lambda x: x[index], batch)
+    # (rows past len(todo) are the batch's padding: never confirmed)
+    scenes = jax.tree.map(lambda x: x[index], batch) if gather else batch
     accepted = success & (np.arange(rows) < len(todo))
     confirmed = self._confirm(scenes, trajectories, accepted)
     trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
