@@ -37,8 +37,8 @@ from ptdm_jax import scene as scene_lib
 ALL_METHODS = (*planner_lib.LEARNED_METHODS, *(m for m in planner_lib.METHODS if m not in planner_lib.LEARNED_METHODS))
 # A learned method whose failures the classical planner re-plans, named "<method>+classical" (not in the defaults).
 WITH_FALLBACK = tuple(f"{m}+classical" for m in planner_lib.LEARNED_METHODS)
-# The default: the paper's comparison. ptdm-hybrid, ours, is asked for by name: on this CPU its rows added 5.3 min
-# of compiles and referee to the other rows' 16.8 (results/defaults_s39).
+# The default: the paper's comparison. ptdm-hybrid and ptdm-fast, ours, are asked for by name: on this CPU the
+# hybrid's rows added 5.3 min of compiles and referee to the other rows' 16.8 (results/defaults_s39).
 PAPER_METHODS = tuple(m for m in ALL_METHODS if m not in planner_lib.METHOD_OPTIONS)
 
 
@@ -49,7 +49,7 @@ def make_planner(spec: str, family: str, args, min_capacity: tuple[int, int, int
     checkpoint = (os.path.join(args.checkpoints, os.path.basename(planner_lib.shipped_checkpoint(method, family)))
                   if args.checkpoints else None)
     kwargs |= dict(checkpoint=checkpoint, family=family, num_samples=args.samples, attempts=args.attempts)
-    kwargs |= planner_lib.given_options(method, args.route_seeds, args.spread)
+    kwargs |= planner_lib.given_options(method, args.route_seeds, args.spread, args.polish)
   return planner_lib.Planner(method, **kwargs)
 
 
@@ -200,7 +200,7 @@ def main(argv=None) -> int:
   began = time.perf_counter()
   result = {"device": benchmarking.device_name(), "seed": args.seed, "num": num, "samples": args.samples,
             "attempts": args.attempts, "route_seeds": args.route_seeds,
-            "spread": args.spread, "batch": args.batch, "families": {}}
+            "spread": args.spread, "polish": args.polish, "batch": args.batch, "families": {}}
   # Classical first: P.R. divides by its durations.
   order = sorted(methods, key=lambda m: m != "classical")
   problem_sets = {family: heldout.heldout_problems(family, num, args.seed) for family in args.families.split(",")}
@@ -232,7 +232,8 @@ def main(argv=None) -> int:
                                                                                    f"{method} x{n}")]))
         row["plan_time_by_samples"] = by_samples or None
       if isinstance(planner.method, planner_lib.LearnedMethod):  # what ran, ptdm-hybrid's own options included
-        row["options"] = {"route_seeds": planner.method.route_seeds, "spread": planner.method.spread}
+        row["options"] = {"route_seeds": planner.method.route_seeds, "spread": planner.method.spread,
+                          "polish": planner.method.config.polish_iterations}
       row["wall_s"] = time.perf_counter() - method_began  # compiling, planning, referee and D.S. of this row
       rows[method] = row
       print(f"{family} {method}: S.R. {100 * row['success_rate']:.1f}%  T.P. {row['plan_time_ms_median']:.1f} ms",

@@ -48,8 +48,8 @@ def read_problem_lines(path: str) -> list[tuple[str, scene_io.Problem | None, st
 
 
 def add_learned_flags(parser: argparse.ArgumentParser) -> None:
-  """The learned methods' sampling flags, shared by the plan and benchmark commands (`planner.given_options` reads
-  the last two)."""
+  """The learned methods' flags, shared by the plan and benchmark commands (`planner.given_options` reads the last
+  three)."""
   parser.add_argument("--samples", type=int, default=5, help="learned methods: network samples per query")
   parser.add_argument("--attempts", type=int, default=1, help="learned methods: rounds of samples per query (a "
                       "failed round is retried with the next primitives, anchors or noise)")
@@ -59,6 +59,9 @@ def add_learned_flags(parser: argparse.ArgumentParser) -> None:
   parser.add_argument("--spread", type=float, default=None, help="PTDM's samplers (the others ignore it): take "
                       "primitives whose base paths lie at least this far apart (m, mean distance) before the next "
                       "most probable (learned.spread_order; default: the method's own, 0.5 m in ptdm-hybrid, else 0)")
+  parser.add_argument("--polish", type=int, default=None, help="learned methods: iterations the accepted plan alone "
+                      "runs on to shorten it (default: the method's own, 200, 0 in ptdm-fast; on a GPU at batch 1 "
+                      "each costs ~0.18 ms: results/polish_latency_s45)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
   kwargs = {}
   if args.method in planner_lib.LEARNED_METHODS:
     kwargs = dict(family=args.family, checkpoint=args.checkpoint, num_samples=args.samples, attempts=args.attempts)
-    kwargs |= planner_lib.given_options(args.method, args.route_seeds, args.spread)
+    kwargs |= planner_lib.given_options(args.method, args.route_seeds, args.spread, args.polish)
   entries = read_problem_lines(args.problems)
   # Plans are kept by line position, so repeated ids do not overwrite each other.
   good = [(k, p) for k, (_, p, err) in enumerate(entries) if err is None]

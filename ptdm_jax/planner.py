@@ -144,20 +144,26 @@ _optimize_candidates = jax.jit(vmap_unless_single(trajopt.optimize, (0, 0, 0, No
 
 # Learned methods: (sampler, encoder and diffusion mode the checkpoint must have been trained with).
 LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-hybrid": ("ptdm", "kse", "ptdm"),
+                   "ptdm-fast": ("ptdm", "kse", "ptdm"),
                    "ptdm-pspace": ("ptdm", "pspace", "ptdm"), "ptdm-attention": ("ptdm", "attention", "ptdm"),
                    "atdm": ("atdm", "kse", "ptdm"), "ddpm": ("ddpm", "kse", "ddpm")}
 # ptdm-hybrid, ours beyond the paper: PTDM's model with the classical planner's routes among its first round's
 # candidates and spread-out primitives. On 1,000 held-out Mixed problems on a CPU (session 32 model), 988 solved
 # against PTDM's 928, the plans as long (results/spread_s38); T.P. 1.14-1.18x PTDM's median, p95 4x lower
 # (results/defaults_s39). An option given to the method overrides its own value here.
-METHOD_OPTIONS = {"ptdm-hybrid": {"route_seeds": True, "spread": 0.5}}
+# ptdm-fast, ours too: ptdm-hybrid without polishing the accepted plan, for latency: on a GPU at batch 1 T.P. follows
+# the optimiser's iterations (~0.18 ms each on an H100), ~80 instead of ~280 for plans ~6 % longer
+# (results/polish_latency_s45).
+METHOD_OPTIONS = {"ptdm-hybrid": {"route_seeds": True, "spread": 0.5},
+                  "ptdm-fast": {"route_seeds": True, "spread": 0.5, "polish": 0}}
 CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
 
 
-def given_options(method: str, route_seeds: bool | None = None, spread: float | None = None) -> dict:
+def given_options(method: str, route_seeds: bool | None = None, spread: float | None = None,
+                  polish: int | None = None) -> dict:
   """The options a command line gives a learned method: those not None (the rest keep the method's own, e.g.
   ptdm-hybrid's), and `spread` only where the sampler is PTDM's, since a benchmark's flags go to all its methods."""
-  options = {} if route_seeds is None else {"route_seeds": route_seeds}
+  options = {name: value for name, value in (("route_seeds", route_seeds), ("polish", polish)) if value is not None}
   return options | ({"spread": spread} if spread is not None and LEARNED_METHODS[method][0] == "ptdm" else {})
 
 
@@ -204,18 +210,24 @@ class LearnedMethod(Method):
   With `spread` > 0 (m; PTDM's samplers), a round takes the most probable primitives whose base paths lie at least
   that far apart (mean distance) before the closer ones (`learned.spread_order`): more diverse samples, and with
   `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default; 0.5 in `ptdm-hybrid`.
+
+  `polish`, if given, replaces `trajopt_config.polish_iterations` (0 in `ptdm-fast`): fewer iterations, longer plans.
   """
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
                num_samples: int = 5, spacings: tuple[float, ...] = (0.5, 0.2), ddpm_steps: int | None = None,
                trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0, attempts: int = 1,
-               route_seeds: bool | None = None, spread: float | None = None):
+               route_seeds: bool | None = None, spread: float | None = None, polish: int | None = None):
     sampler, encoder, mode = LEARNED_METHODS[name]
     own = METHOD_OPTIONS.get(name, {})  # None: the method's own value (ptdm-hybrid's), else off
     route_seeds = own.get("route_seeds", False) if route_seeds is None else route_seeds
     spread = own.get("spread", 0.0) if spread is None else spread
+    polish = own.get("polish", trajopt_config.polish_iterations) if polish is None else polish
     if spread < 0 or (spread and sampler != "ptdm"):
       raise ValueError(f"spread: {spread} m must be >= 0, and > 0 only for PTDM's samplers (method {name!r})")
+    if polish < 0:
+      raise ValueError(f"polish: {polish} iterations must be >= 0")
+    trajopt_config = dataclasses.replace(trajopt_config, polish_iterations=polish)
     checkpoint = checkpoint or shipped_checkpoint(name, family)
     self.name = name
     self.model, self.model_config = checkpoint_lib.load_model(

@@ -84,9 +84,9 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
 
 
 def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
-  """ptdm-hybrid (PTDM with `route_seeds` and `spread`): the classical planner's 3 routes x 2 arm seeds follow the
-  network's 3 x 2 candidates, active where a route exists and in the first round only; the easy problem is solved
-  and the enclosed one refused."""
+  """ptdm-hybrid (PTDM with `route_seeds` and `spread`; ptdm-fast the same without polishing): the classical
+  planner's 3 routes x 2 arm seeds follow the network's 3 x 2 candidates, active where a route exists and in the
+  first round only; the easy problem is solved and the enclosed one refused."""
   planner = planner_lib.Planner("ptdm-hybrid", checkpoint=smoke_run[1], num_samples=3, attempts=2,
                                 trajopt_config=FULL_DESCENT)
   method, solve, rounds = planner.method, planner.method.solve, []
@@ -97,6 +97,14 @@ def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
   assert planner_lib.given_options("ptdm-hybrid") == {}
   assert planner_lib.given_options("ptdm-hybrid", False, 0.0) == {"route_seeds": False, "spread": 0.0}
   assert planner_lib.given_options("atdm", True, 0.5) == {"route_seeds": True}
+  # ptdm-fast: ptdm-hybrid's options without the polish; `polish` given replaces any method's own.
+  fast = planner_lib.LearnedMethod("ptdm-fast", checkpoint=smoke_run[1], num_samples=3)
+  assert (fast.route_seeds, fast.spread, fast.config.polish_iterations) == (True, 0.5, 0)
+  assert planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=3,
+                                   polish=40).config.polish_iterations == 40
+  assert planner_lib.given_options("atdm", polish=0) == {"polish": 0}
+  with pytest.raises(ValueError, match="polish"):
+    planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=3, polish=-1)
 
   def recorded(problems, attempt=0, stage=0):
     result, candidates = solve(problems, attempt, stage)

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Session 45's last GPU call (repository root on the GPU machine, carry [".whl"]):
+#   fast    ptdm-hybrid against ptdm-fast (the hybrid without polishing) on 100 held-out Mixed problems at batch 1,
+#           same call; then ptdm-fast on 100 Cuboids and 100 Indoor problems; then, if time is left, one PTDM query's
+#           optimiser traced (results/optimizer_trace_s28/trace_optimize.py: kernels per iteration), into $OUT/trace
+set -u -o pipefail
+python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
+export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
+export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}
+nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
+quiet() { tr '\r' '\n' | grep -v -i warp | grep -v 'plan/s\|s/plan\|^\s*$' | tail -${1:-10}; }
+bench() {  # bench SECONDS FAMILY METHODS
+  echo "### $(date -u +%T) $2: $3, 100 problems"
+  timeout "$1" python3 -m experiments.benchmark --families "$2" --methods "$3" --num 100 --attempts 2 \
+    --sample-counts= --sweep-problems 0 --out "$OUT/$2_fast" 2>&1 | quiet 6
+}
+case ${1:-} in
+  fast)
+    bench 130 mixed ptdm-hybrid,ptdm-fast
+    bench 70 cuboids ptdm-fast
+    bench 70 indoor ptdm-fast
+    echo "### $(date -u +%T) trace"
+    timeout "${TRACE_SECONDS:-60}" python3 results/optimizer_trace_s28/trace_optimize.py --out /tmp/trace 2>&1 | quiet 8
+    mkdir -p "$OUT/trace" && cp /tmp/trace/summary.json "$OUT/trace/" 2>/dev/null ;;
+  *) echo "usage: gpu.sh fast"; exit 2 ;;
+esac
+ls -la "$OUT"
