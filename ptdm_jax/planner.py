@@ -151,9 +151,9 @@ LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-hybrid": ("ptdm", "kse
 # candidates and spread-out primitives. On 1,000 held-out Mixed problems on a CPU (session 32 model), 988 solved
 # against PTDM's 928, the plans as long (results/spread_s38); T.P. 1.14-1.18x PTDM's median, p95 4x lower
 # (results/defaults_s39). An option given to the method overrides its own value here.
-# ptdm-fast, ours too: ptdm-hybrid without polishing the accepted plan, for latency: on a GPU at batch 1 T.P. follows
-# the optimiser's iterations (~0.18 ms each on an H100), ~80 instead of ~280 for plans ~6 % longer
-# (results/polish_latency_s45).
+# ptdm-fast, ours too: ptdm-hybrid without polishing the accepted plan, for latency. On a GPU at batch 1 T.P. follows
+# the optimiser's iterations (~0.18 ms each on an H100); on 40 held-out Mixed problems on a CPU, 80 instead of 280
+# (median), all 40 solved either way, plans 10 % longer (results/polish_latency_s45).
 METHOD_OPTIONS = {"ptdm-hybrid": {"route_seeds": True, "spread": 0.5},
                   "ptdm-fast": {"route_seeds": True, "spread": 0.5, "polish": 0}}
 CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Session 45's last GPU call (repository root on the GPU machine, carry [".whl"]):
+# Session 45's last GPU call (repository root on the GPU machine, carry [".whl"]; ~10 min with the start):
 #   fast    ptdm-hybrid against ptdm-fast (the hybrid without polishing) on 100 held-out Mixed problems at batch 1,
-#           same call; then ptdm-fast on 100 Cuboids and 100 Indoor problems; then, if time is left, one PTDM query's
-#           optimiser traced (results/optimizer_trace_s28/trace_optimize.py: kernels per iteration), into $OUT/trace
+#           same call; then ptdm-fast on 100 Cuboids and 100 Indoor problems; then one PTDM query's optimiser traced
+#           (results/optimizer_trace_s28/trace_optimize.py: kernels per iteration), into $OUT/trace.
+# Session 45 ran it with time boxes of 130 / 70 / 70 / 70 s on a fresh machine and every step was cut (nothing came
+# back): with no compilation cache a 2-method benchmark of 100 problems takes over 130 s there (1.7 min on a machine
+# whose cache another script had warmed). The boxes below allow for the cold compiles.
 set -u -o pipefail
 python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
@@ -16,11 +19,11 @@ bench() {  # bench SECONDS FAMILY METHODS
 }
 case ${1:-} in
   fast)
-    bench 130 mixed ptdm-hybrid,ptdm-fast
-    bench 70 cuboids ptdm-fast
-    bench 70 indoor ptdm-fast
+    bench 300 mixed ptdm-hybrid,ptdm-fast
+    bench 150 cuboids ptdm-fast
+    bench 150 indoor ptdm-fast
     echo "### $(date -u +%T) trace"
-    timeout "${TRACE_SECONDS:-60}" python3 results/optimizer_trace_s28/trace_optimize.py --out /tmp/trace 2>&1 | quiet 8
+    timeout "${TRACE_SECONDS:-150}" python3 results/optimizer_trace_s28/trace_optimize.py --out /tmp/trace 2>&1 | quiet 8
     mkdir -p "$OUT/trace" && cp /tmp/trace/summary.json "$OUT/trace/" 2>/dev/null ;;
   *) echo "usage: gpu.sh fast"; exit 2 ;;
 esac
