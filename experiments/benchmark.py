@@ -172,7 +172,7 @@ def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--families", default=",".join(FAMILIES))
   parser.add_argument("--methods", default=",".join(PAPER_METHODS), help="comma-separated (default: the paper's "
-                      "comparison; add ptdm-hybrid, ours, or <learned method>+classical by name)")
+                      "comparison; add ptdm-hybrid or ptdm-fast, ours, or <learned method>+classical by name)")
   parser.add_argument("--num", type=int, default=None, help="held-out problems per family (default: 1000 on "
                       "a GPU, 4 on a CPU)")
   add_learned_flags(parser)

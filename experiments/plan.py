@@ -3,8 +3,8 @@
   python -m experiments.plan --problems P.jsonl --method classical --out R.jsonl
   python -m experiments.plan --problems P.jsonl --method ptdm --family cuboids --out R.jsonl
 
-Learned methods (ptdm, ptdm-hybrid, ptdm-pspace, ptdm-attention, atdm, ddpm) use the family's shipped checkpoint in
-assets/checkpoints/ unless --checkpoint names a model folder (an exported model or a training workdir).
+Learned methods (ptdm, ptdm-hybrid, ptdm-fast, ptdm-pspace, ptdm-attention, atdm, ddpm) use the family's shipped
+checkpoint in assets/checkpoints/ unless --checkpoint names a model folder (an exported model or a training workdir).
 
 A line that cannot be read (bad JSON, a malformed scene, a start in collision, ...) gets a plan line
 with "success": false and an "error" naming the field, and the run goes on.
@@ -55,13 +55,15 @@ def add_learned_flags(parser: argparse.ArgumentParser) -> None:
                       "failed round is retried with the next primitives, anchors or noise)")
   parser.add_argument("--route-seeds", action=argparse.BooleanOptionalAction, default=None, help="learned "
                       "methods: the classical planner's routes join the network's candidates in the first round "
-                      "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid only)")
+                      "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid and ptdm-fast only)")
   parser.add_argument("--spread", type=float, default=None, help="PTDM's samplers (the others ignore it): take "
                       "primitives whose base paths lie at least this far apart (m, mean distance) before the next "
-                      "most probable (learned.spread_order; default: the method's own, 0.5 m in ptdm-hybrid, else 0)")
-  parser.add_argument("--polish", type=int, default=None, help="learned methods: iterations the accepted plan alone "
-                      "runs on to shorten it (default: the method's own, 200, 0 in ptdm-fast; on a GPU at batch 1 "
-                      "each costs ~0.18 ms: results/polish_latency_s45)")
+                      "most probable (learned.spread_order; default: the method's own, 0.5 m in ptdm-hybrid and "
+                      "ptdm-fast, else 0)")
+  parser.add_argument("--polish", type=int, default=None, help="learned methods: at most this many iterations the "
+                      "accepted plan alone runs on to shorten it (default: the method's own, "
+                      f"{planner_lib.LEARNED_TRAJOPT.polish_iterations}, 0 in ptdm-fast; on a GPU at batch 1 each "
+                      "costs ~0.18 ms: results/polish_latency_s45)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -205,13 +205,15 @@ class LearnedMethod(Method):
   With `route_seeds`, the first round's candidates also include the classical planner's (every route with every
   arm seed, `classical.route_candidates`), screened with the network's: on 100 held-out Mixed problems on a CPU,
   98 solved in that round against 89 in two rounds without, the plans as long (results/hybrid_seeds_s37). Not
-  the paper's method; off by default, on in `ptdm-hybrid`.
+  the paper's method; off by default, on in `ptdm-hybrid` and `ptdm-fast`.
 
   With `spread` > 0 (m; PTDM's samplers), a round takes the most probable primitives whose base paths lie at least
   that far apart (mean distance) before the closer ones (`learned.spread_order`): more diverse samples, and with
-  `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default; 0.5 in `ptdm-hybrid`.
+  `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default; 0.5 in `ptdm-hybrid`
+  and `ptdm-fast`.
 
-  `polish`, if given, replaces `trajopt_config.polish_iterations` (0 in `ptdm-fast`): fewer iterations, longer plans.
+  `polish`, if given, replaces `trajopt_config.polish_iterations`; `ptdm-fast`'s own, 0, replaces it unless `polish`
+  is given. Fewer iterations, longer plans.
   """
 
   def __init__(self, name: str = "ptdm", checkpoint: str | None = None, family: str = "cuboids",
@@ -219,14 +221,14 @@ class LearnedMethod(Method):
                trajopt_config: trajopt.TrajOptConfig = LEARNED_TRAJOPT, seed: int = 0, attempts: int = 1,
                route_seeds: bool | None = None, spread: float | None = None, polish: int | None = None):
     sampler, encoder, mode = LEARNED_METHODS[name]
-    own = METHOD_OPTIONS.get(name, {})  # None: the method's own value (ptdm-hybrid's), else off
+    own = METHOD_OPTIONS.get(name, {})  # None: the method's own value (ptdm-hybrid's, ptdm-fast's), else off
     route_seeds = own.get("route_seeds", False) if route_seeds is None else route_seeds
     spread = own.get("spread", 0.0) if spread is None else spread
     polish = own.get("polish", trajopt_config.polish_iterations) if polish is None else polish
     if spread < 0 or (spread and sampler != "ptdm"):
       raise ValueError(f"spread: {spread} m must be >= 0, and > 0 only for PTDM's samplers (method {name!r})")
-    if polish < 0:
-      raise ValueError(f"polish: {polish} iterations must be >= 0")
+    if not isinstance(polish, int) or polish < 0:  # a static loop length
+      raise ValueError(f"polish: {polish!r} iterations must be an int >= 0")
     trajopt_config = dataclasses.replace(trajopt_config, polish_iterations=polish)
     checkpoint = checkpoint or shipped_checkpoint(name, family)
     self.name = name

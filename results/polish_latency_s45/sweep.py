@@ -1,4 +1,4 @@
-"""PTDM's polish against its iterations: on a GPU at batch 1 an optimiser iteration costs ~0.17 ms whatever the
+"""PTDM's polish against its iterations: on a GPU at batch 1 an optimiser iteration costs ~0.18 ms whatever the
 number of candidates (an H100, session 45), so T.P. there follows the iteration count, ~300 with the default's 200
 polishing iterations (54.6 ms median on 100 held-out Mixed problems), where issue 5 asks for 15 ms.
 
@@ -35,7 +35,7 @@ def main():
   parser.add_argument("--family", default="mixed")
   parser.add_argument("--method", default="ptdm")
   parser.add_argument("--num", type=int, default=40)
-  parser.add_argument("--seed", type=int, default=90210)
+  parser.add_argument("--seed", type=int, default=heldout.HELDOUT_SEED)
   parser.add_argument("--out", default="results/polish_latency_s45")
   parser.add_argument("--variants", default=";".join(VARIANTS), help="names of VARIANTS separated by ; (the first is "
                       "the T.D. ratio's reference)")
