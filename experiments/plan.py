@@ -58,8 +58,8 @@ def add_learned_flags(parser: argparse.ArgumentParser) -> None:
                       "(results/hybrid_seeds_s37; default: the method's own, on in ptdm-hybrid and ptdm-fast only)")
   parser.add_argument("--spread", type=float, default=None, help="PTDM's samplers (the others ignore it): take "
                       "primitives whose base paths lie at least this far apart (m, mean distance) before the next "
-                      "most probable (learned.spread_order; default: the method's own, 0.5 m in ptdm-hybrid and "
-                      "ptdm-fast, else 0)")
+                      "most probable (learned.spread_order; default: the method's own, "
+                      f"{planner_lib.HYBRID_OPTIONS['spread']} m in ptdm-hybrid and ptdm-fast, else 0)")
   parser.add_argument("--polish", type=int, default=None, help="learned methods: at most this many iterations the "
                       "accepted plan alone runs on to shorten it (default: the method's own, "
                       f"{planner_lib.LEARNED_TRAJOPT.polish_iterations}, 0 in ptdm-fast; on a GPU at batch 1 each "

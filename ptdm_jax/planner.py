@@ -150,12 +150,14 @@ LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-hybrid": ("ptdm", "kse
 # ptdm-hybrid, ours beyond the paper: PTDM's model with the classical planner's routes among its first round's
 # candidates and spread-out primitives. On 1,000 held-out Mixed problems on a CPU (session 32 model), 988 solved
 # against PTDM's 928, the plans as long (results/spread_s38); T.P. 1.14-1.18x PTDM's median, p95 4x lower
-# (results/defaults_s39). An option given to the method overrides its own value here.
+# (results/defaults_s39). An option given to the method overrides its own value here. Its spread, 0.75 m since session
+# 46 (0.5 before): the raw samples' D.S. above the DDPM baseline's at 2-6 samples on 100 Cuboids problems, as many
+# solved on 100 Cuboids and 200 Mixed, plans as long (results/spread_ds_s46, results/check_every_s46).
 # ptdm-fast, ours too: ptdm-hybrid without polishing the accepted plan, for latency. On a GPU at batch 1 T.P. follows
 # the optimiser's iterations (~0.18 ms each on an H100); on 40 held-out Mixed problems on a CPU, 80 instead of 280
 # (median), all 40 solved either way, plans 10 % longer (results/polish_latency_s45).
-METHOD_OPTIONS = {"ptdm-hybrid": {"route_seeds": True, "spread": 0.5},
-                  "ptdm-fast": {"route_seeds": True, "spread": 0.5, "polish": 0}}
+HYBRID_OPTIONS = {"route_seeds": True, "spread": 0.75}
+METHOD_OPTIONS = {"ptdm-hybrid": HYBRID_OPTIONS, "ptdm-fast": {**HYBRID_OPTIONS, "polish": 0}}
 CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")
 
 
@@ -209,8 +211,8 @@ class LearnedMethod(Method):
 
   With `spread` > 0 (m; PTDM's samplers), a round takes the most probable primitives whose base paths lie at least
   that far apart (mean distance) before the closer ones (`learned.spread_order`): more diverse samples, and with
-  `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default; 0.5 in `ptdm-hybrid`
-  and `ptdm-fast`.
+  `route_seeds` 99 of 100 held-out Mixed problems on a CPU (results/spread_s38). Off by default; 0.75 in
+  `ptdm-hybrid` and `ptdm-fast` (`HYBRID_OPTIONS`).
 
   `polish`, if given, replaces `trajopt_config.polish_iterations`; `ptdm-fast`'s own, 0, replaces it unless `polish`
   is given. Fewer iterations, longer plans.

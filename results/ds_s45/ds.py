@@ -20,18 +20,22 @@ VARIANTS = {"ptdm": ("ptdm", 0.0), "ptdm, spread 0.5 (ptdm-hybrid's)": ("ptdm", 
             "ddpm": ("ddpm", None)}
 
 
-def main():
-  parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def main(variants: dict = VARIANTS, out: str = "results/ds_s45", doc: str = __doc__):
+  """Also the driver of later D.S. sweeps (results/spread_ds_s46/ds.py)."""
+  parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
   parser.add_argument("--family", default="cuboids")
   parser.add_argument("--num", type=int, default=100)
   parser.add_argument("--seed", type=int, default=heldout.HELDOUT_SEED)
-  parser.add_argument("--out", default="results/ds_s45")
+  parser.add_argument("--out", default=out)
   args = parser.parse_args()
   problems = heldout.heldout_problems(args.family, args.num, args.seed)
   capacity = scene_lib.common_capacity([p.scene for p in problems])
   counts = (2, 3, 4, 5, 6)
   rows = {}
-  for name, (method, spread) in VARIANTS.items():
+  for name, (method, spread) in variants.items():
+    if not os.path.isdir(planner_lib.shipped_checkpoint(method, args.family)):
+      print(f"{name:34s} skipped: no shipped {method} model for {args.family}", flush=True)
+      continue
     options = {} if spread is None else {"spread": spread}
     learned = planner_lib.LearnedMethod(method, family=args.family, **options)
     rows[name] = {str(n): d for n, d in benchmark.diversity(learned, problems, counts, capacity).items()}

@@ -21,31 +21,33 @@ from envgen import heldout
 from ptdm_jax import benchmarking, planner as planner_lib
 
 LEARNED = planner_lib.LEARNED_TRAJOPT
-VARIANTS = {
-    "polish 200 (default)": LEARNED,
-    "polish 100": dataclasses.replace(LEARNED, polish_iterations=100),
-    "polish 40": dataclasses.replace(LEARNED, polish_iterations=40),
-    "polish 0": dataclasses.replace(LEARNED, polish_iterations=0),
-    "polish 200, fraction 1e-2": dataclasses.replace(LEARNED, polish_fraction=1e-2),
+VARIANTS = {  # name: the Planner's keyword arguments
+    "polish 200 (default)": {"trajopt_config": LEARNED},
+    "polish 100": {"trajopt_config": dataclasses.replace(LEARNED, polish_iterations=100)},
+    "polish 40": {"trajopt_config": dataclasses.replace(LEARNED, polish_iterations=40)},
+    "polish 0": {"trajopt_config": dataclasses.replace(LEARNED, polish_iterations=0)},
+    "polish 200, fraction 1e-2": {"trajopt_config": dataclasses.replace(LEARNED, polish_fraction=1e-2)},
 }
 
 
-def main():
-  parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def main(variants: dict = VARIANTS, out: str = "results/polish_latency_s45", doc: str = __doc__):
+  """`variants`: {name: the Planner's keyword arguments}; also the driver of later sweeps
+  (results/check_every_s46/sweep.py)."""
+  parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
   parser.add_argument("--family", default="mixed")
   parser.add_argument("--method", default="ptdm")
   parser.add_argument("--num", type=int, default=40)
   parser.add_argument("--seed", type=int, default=heldout.HELDOUT_SEED)
-  parser.add_argument("--out", default="results/polish_latency_s45")
-  parser.add_argument("--variants", default=";".join(VARIANTS), help="names of VARIANTS separated by ; (the first is "
+  parser.add_argument("--out", default=out)
+  parser.add_argument("--variants", default=";".join(variants), help="names of VARIANTS separated by ; (the first is "
                       "the T.D. ratio's reference)")
   args = parser.parse_args()
   names = args.variants.split(";")
-  unknown = sorted(set(names) - set(VARIANTS))
+  unknown = sorted(set(names) - set(variants))
   if unknown:
-    parser.error(f"--variants: unknown {unknown}; valid: {list(VARIANTS)}")
+    parser.error(f"--variants: unknown {unknown}; valid: {list(variants)}")
   problems = heldout.heldout_problems(args.family, args.num + 1, args.seed)
-  planners = {name: planner_lib.Planner(args.method, family=args.family, attempts=2, trajopt_config=VARIANTS[name])
+  planners = {name: planner_lib.Planner(args.method, family=args.family, attempts=2, **variants[name])
               for name in names}
   warm = problems[-1]
   for planner in planners.values():  # compile on a problem outside the measured ones
