@@ -61,7 +61,8 @@ def add_learned_flags(parser: argparse.ArgumentParser) -> None:
                       "most probable (learned.spread_order; default: the method's own, "
                       f"{planner_lib.HYBRID_OPTIONS['spread']} m in ptdm-hybrid and ptdm-fast, else 0)")
   parser.add_argument("--polish", type=int, default=None, help="learned methods: at most this many iterations the "
-                      "accepted plan alone runs on to shorten it (default: the method's own, "
+                      "accepted plan alone runs on to shorten it, stopping once it gains less than "
+                      f"{planner_lib.LEARNED_TRAJOPT.polish_fraction * 100:g} %% a check (default: the method's own, "
                       f"{planner_lib.LEARNED_TRAJOPT.polish_iterations}, 0 in ptdm-fast; on a GPU at batch 1 each "
                       "costs ~0.18 ms: results/polish_latency_s45)")
 

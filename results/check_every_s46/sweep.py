@@ -22,6 +22,9 @@ VARIANTS = {  # name: the Planner's keyword arguments
         LEARNED, check_every=10, screen_iterations=10, converged_fraction=0.025)},
     "check 10, first feasible": {"trajopt_config": dataclasses.replace(
         LEARNED, check_every=10, screen_iterations=10, converged_fraction=1e9)},
+    "polish fraction 1e-2": {"trajopt_config": dataclasses.replace(LEARNED, polish_fraction=1e-2)},
+    "first feasible, polish fraction 1e-2": {"trajopt_config": dataclasses.replace(
+        LEARNED, converged_fraction=1e9, polish_fraction=1e-2)},
     # ptdm-hybrid's spread: 0.5 m (session 38) against wider ones, for D.S. (results/spread_ds_s46)
     "spread 0.75": {"spread": 0.75},
 }
