@@ -183,8 +183,9 @@ def given_options(method: str, route_seeds: bool | None = None, spread: float | 
 # (results/single_together_s44; ptdm-hybrid, 16 candidates: 198 against 199, its tail slower on the CPU); in batches
 # of 16 on the CPU 122 against 119 of 128 solved, at batch 128 on an H200 1.06x the plans/s (results/batch_stages_s43,
 # results/gpu_h200_s44). Since session 46 the polish stops once it gains < 1 % a check (1e-3 before): on 40 CPU
-# problems a family, 60 iterations fewer on Mixed and Cuboids (280 -> 220, 300 -> 240 median) for plans 0.9 % and
-# 1.1 % longer, the same problems solved (results/check_every_s46); on a GPU at batch 1, T.P. follows iterations.
+# problems a family (30 Indoor), 60 iterations fewer (median 280 -> 220, 300 -> 240, 280 -> 220 on Mixed, Cuboids,
+# Indoor) for plans 0.9-1.1 % longer, the same problems solved (results/check_every_s46); on a GPU at batch 1, T.P.
+# follows iterations.
 LEARNED_TRAJOPT = trajopt.TrajOptConfig(converged_fraction=0.05, survivors=2, polish_iterations=200,
                                         polish_fraction=1e-2)
 

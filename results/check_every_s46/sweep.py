@@ -13,7 +13,9 @@ import dataclasses
 from ptdm_jax import planner as planner_lib
 from results.polish_latency_s45 import sweep
 
-LEARNED = planner_lib.LEARNED_TRAJOPT
+# The learned methods' settings as this sweep found them: it led to the polish's 1e-2 (af79379), and to
+# ptdm-hybrid's and ptdm-fast's 0.75 m spread (bac70b4), so their own "default" rows were at 0.5 m ("spread 0.5").
+LEARNED = dataclasses.replace(planner_lib.LEARNED_TRAJOPT, polish_fraction=1e-3)
 VARIANTS = {  # name: the Planner's keyword arguments
     "default (converged 0.05, check 20)": {"trajopt_config": LEARNED},
     "converged 0.2": {"trajopt_config": dataclasses.replace(LEARNED, converged_fraction=0.2)},
@@ -26,6 +28,7 @@ VARIANTS = {  # name: the Planner's keyword arguments
     "first feasible, polish fraction 1e-2": {"trajopt_config": dataclasses.replace(
         LEARNED, converged_fraction=1e9, polish_fraction=1e-2)},
     # ptdm-hybrid's spread: 0.5 m (session 38) against wider ones, for D.S. (results/spread_ds_s46)
+    "spread 0.5": {"spread": 0.5},
     "spread 0.75": {"spread": 0.75},
 }
 

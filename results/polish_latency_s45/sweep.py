@@ -20,7 +20,7 @@ import numpy as np
 from envgen import heldout
 from ptdm_jax import benchmarking, planner as planner_lib
 
-LEARNED = planner_lib.LEARNED_TRAJOPT
+LEARNED = dataclasses.replace(planner_lib.LEARNED_TRAJOPT, polish_fraction=1e-3)  # as in session 45 (1e-2 since 46)
 VARIANTS = {  # name: the Planner's keyword arguments
     "polish 200 (default)": {"trajopt_config": LEARNED},
     "polish 100": {"trajopt_config": dataclasses.replace(LEARNED, polish_iterations=100)},
