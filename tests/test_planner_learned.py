@@ -90,7 +90,7 @@ def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
   planner = planner_lib.Planner("ptdm-hybrid", checkpoint=smoke_run[1], num_samples=3, attempts=2,
                                 trajopt_config=FULL_DESCENT)
   method, solve, rounds = planner.method, planner.method.solve, []
-  assert (method.route_seeds, method.spread) == (True, 0.75)
+  assert (method.route_seeds, method.spread) == (True, planner_lib.HYBRID_OPTIONS["spread"])
   alone = planner_lib.LearnedMethod("ptdm-hybrid", checkpoint=smoke_run[1], num_samples=3, spread=0.0)
   assert (alone.route_seeds, alone.spread) == (True, 0.0)  # built directly too; an option given overrides its own
   # The command lines' flags: only those given, spread only to PTDM's samplers (a benchmark's go to all methods).
@@ -99,7 +99,8 @@ def test_route_seeds_join_the_first_round(smoke_run, monkeypatch):
   assert planner_lib.given_options("atdm", True, 0.5) == {"route_seeds": True}
   # ptdm-fast: ptdm-hybrid's options without the polish; `polish` given replaces any method's own.
   fast = planner_lib.LearnedMethod("ptdm-fast", checkpoint=smoke_run[1], num_samples=3)
-  assert (fast.route_seeds, fast.spread, fast.config.polish_iterations) == (True, 0.75, 0)
+  hybrid_spread = planner_lib.HYBRID_OPTIONS["spread"]
+  assert (fast.route_seeds, fast.spread, fast.config.polish_iterations) == (True, hybrid_spread, 0)
   assert planner_lib.LearnedMethod("ptdm", checkpoint=smoke_run[1], num_samples=3,
                                    polish=40).config.polish_iterations == 40
   assert planner_lib.given_options("atdm", polish=0) == {"polish": 0}
