@@ -37,7 +37,7 @@ def run_family(problems, batch: int) -> dict:
   for o in outputs:
     if not o.success:
       failures[o.info.get("failure", "?")] = failures.get(o.info.get("failure", "?"), 0) + 1
-  strict = [benchmarking.strict_success(p, o, capacity) for p, o in zip(problems, outputs)]
+  strict = benchmarking.strict_successes(problems, outputs, capacity)
   row = {"problems": len(outputs), "capacity_buckets": buckets, "success_rate": float(np.mean(strict)),
          "planner_verdict_rate": float(np.mean([o.success for o in outputs])),
          "plan_time_ms_median": float(np.median(times)), "plan_time_ms_p95": float(np.percentile(times, 95)),

@@ -88,9 +88,9 @@ def diversity(method: planner_lib.LearnedMethod, problems, counts, capacity: tup
 
 def row_of(problems, outputs, min_capacity) -> dict:
   # The referee checks every 0.01 s state: on a CPU it takes longer than the planning.
-  strict = np.array([benchmarking.strict_success(p, o, min_capacity) for p, o in
-                     tqdm(zip(problems, outputs), desc="referee", total=len(outputs), unit="plan", file=sys.stderr,
-                          leave=False)])
+  began = time.perf_counter()
+  strict = benchmarking.strict_successes(problems, outputs, min_capacity, desc="referee")
+  referee_s = time.perf_counter() - began
   times = np.array([o.plan_time_ms for o in outputs])
   durations = np.array([o.duration_s if s else np.nan for o, s in zip(outputs, strict)], dtype=float)
   return {"problems": len(outputs), "success_rate": float(np.mean(strict)),
@@ -100,7 +100,8 @@ def row_of(problems, outputs, min_capacity) -> dict:
           # Per problem, so that a T.P. can be read as iterations times the cost of one (none for OMPL's plans).
           "plan_times_ms": times.tolist(), "iterations": [o.info.get("iterations") for o in outputs],
           # Who made each strict success: the method itself, or its fallback.
-          "solved_by": dict(collections.Counter(o.info.get("expert", o.method) for o, s in zip(outputs, strict) if s))}
+          "solved_by": dict(collections.Counter(o.info.get("expert", o.method) for o, s in zip(outputs, strict) if s)),
+          "referee_s": referee_s}  # untimed in T.P.; a row's wall time includes it
 
 
 def print_table(result: dict) -> None:
@@ -236,6 +237,8 @@ def main(argv=None) -> int:
                           "polish": planner.method.config.polish_iterations}
       row["wall_s"] = time.perf_counter() - method_began  # compiling, planning, referee and D.S. of this row
       rows[method] = row
+      # Rewritten after every row, so that a long run that is stopped keeps the rows it finished.
+      benchmarking.write_result("benchmark", {**result, "complete": False}, args.out)
       print(f"{family} {method}: S.R. {100 * row['success_rate']:.1f}%  T.P. {row['plan_time_ms_median']:.1f} ms",
             file=sys.stderr)
     classical = rows.get("classical", {})
@@ -245,7 +248,7 @@ def main(argv=None) -> int:
           row["planning_ratio"] = metrics.planning_ratio(np.array(row["durations"]),
                                                          np.array(classical["durations"]))
   result["wall_s"] = time.perf_counter() - began
-  path = benchmarking.write_result("benchmark", result, args.out)
+  path = benchmarking.write_result("benchmark", {**result, "complete": True}, args.out)
   print_table(result)
   for p in plot(result, path[:-len(".json")]):
     print(f"wrote {p}", file=sys.stderr)

@@ -6,12 +6,15 @@ import json
 import os
 import platform
 import subprocess
+import sys
 import time
 from typing import Any, Callable
 
 import jax
 import numpy as np
+from tqdm import tqdm
 
+from ptdm_jax import robot as robot_lib
 from ptdm_jax import scene as scene_lib
 
 
@@ -98,18 +101,44 @@ def write_result(name: str, payload: dict, directory: str = "results") -> str:
   os.makedirs(directory, exist_ok=True)
   payload = {"device": device_name(), "jax": jax.__version__, "commit": SOURCE_COMMIT, **payload}
   path = os.path.join(directory, f"{name}_{device_tag()}.json")
-  with open(path, "w") as f:
+  with open(path + ".tmp", "w") as f:  # then renamed: a run stopped mid-write leaves the last whole file
     json.dump(payload, f, indent=1)
+  os.replace(path + ".tmp", path)
   return path
 
 
 def strict_success(problem, output, min_capacity: tuple[int, int, int] = (1, 1, 1)) -> bool:
   """The planner's verdict re-checked by the MJX referee on every state (whole body, self-collision), its scene
   padded to at least `min_capacity` slots (one referee, compiled once, for a family's problems)."""
+  return bool(strict_successes([problem], [output], min_capacity)[0])
+
+
+def strict_successes(problems, outputs, min_capacity: tuple[int, int, int] = (1, 1, 1),
+                     plans_per_call: int = 64, desc: str | None = None) -> np.ndarray:
+  """`strict_success` of many plans, `plans_per_call` of them (states and scenes) in each referee call, so that
+  they fill the referee's fixed-size chunks instead of each plan's length padding its own; `desc`: show a
+  progress bar so named."""
   from ptdm_jax import validate  # MuJoCo is only needed here
-  if not output.success:
-    return False
-  referee = validate.make_referee(scene_lib.common_capacity([problem.scene], min_capacity))
-  scene = scene_lib.pad_scene(problem.scene, referee.capacity)
-  scene_hit, self_hit = referee.check(scene, output.states, check_limits=False)
-  return not (np.any(scene_hit) or np.any(self_hit))
+  if len(problems) != len(outputs):
+    raise ValueError(f"{len(problems)} problems but {len(outputs)} outputs")
+  verdict = np.array([bool(o.success) for o in outputs], dtype=bool)
+  todo = np.nonzero(verdict)[0]
+  if not todo.size:
+    return verdict
+  referee = validate.make_referee(scene_lib.common_capacity([problems[i].scene for i in todo], min_capacity))
+  bar = tqdm(total=todo.size, desc=desc, unit="plan", file=sys.stderr, leave=False, disable=desc is None)
+  for start in range(0, todo.size, plans_per_call):
+    group = todo[start:start + plans_per_call]
+    lengths = [len(outputs[i].states) for i in group]
+    states = np.zeros((len(group), max(lengths), robot_lib.STATE_DIM), np.float32)
+    for row, (i, n) in enumerate(zip(group, lengths)):
+      states[row, :n] = outputs[i].states
+    where = np.arange(states.shape[1]) < np.array(lengths)[:, None]  # not the padded tails
+    scenes = scene_lib.stack_scenes([scene_lib.pad_scene(problems[i].scene, referee.capacity) for i in group])
+    scene_hit, self_hit = referee.check(scenes, states, check_limits=False, where=where)
+    verdict[group] = ~(scene_hit.any(axis=1) | self_hit.any(axis=1))
+    bar.update(group.size)
+  bar.close()
+  return verdict
+
+

@@ -17,6 +17,8 @@ joint 4, sphere 7 one link length from it), so a 1 cm band on the overall minimu
 collision-free state.
 """
 
+from types import SimpleNamespace
+
 import jax
 import jax.numpy as jnp
 import jaxlib
@@ -25,7 +27,7 @@ import numpy as np
 import pytest
 from mujoco import mjx
 
-from ptdm_jax import geometry, mjcf, robot, validate
+from ptdm_jax import benchmarking, geometry, mjcf, robot, validate
 from ptdm_jax import scene as scene_lib
 
 R = robot.DDMOMA
@@ -300,3 +302,19 @@ def test_calls_are_padded_to_few_shapes():
   assert list(validate._chunks(10, 4096)) == [(0, 10, validate.MIN_CHUNK)]
   assert list(validate._chunks(100, 4096)) == [(0, 100, 128)]
   assert list(validate._chunks(9000, 4096)) == [(0, 4096, 4096), (4096, 4096, 4096), (8192, 808, 4096)]
+
+
+def test_strict_successes_match_each_plan_checked_alone(scene, states, flags):
+  """Plans of different lengths in two scenes, checked together, against each state's flags checked alone."""
+  hit = flags.scene_collision | flags.self_collision
+  free, colliding = np.nonzero(~hit)[0], np.nonzero(hit)[0]
+  other = crowded_scene(1)
+  other_hit = np.any(validate.check_states(other, states[free[:25]], candidates=CANDIDATES))
+  plans = [(scene, free[:30], True), (scene, np.r_[free[:10], colliding[:1]], True), (scene, free[:5], False),
+           (other, free[:25], True), (scene, free[30:33], True)]
+  problems = [SimpleNamespace(scene=s) for s, _, _ in plans]
+  outputs = [SimpleNamespace(success=verdict, states=states[rows]) for _, rows, verdict in plans]
+  expected = [True, False, False, not other_hit, True]  # a planner's failure stays one
+  got = benchmarking.strict_successes(problems, outputs, CAPACITY, plans_per_call=2)  # 2 plans a call, ragged
+  np.testing.assert_array_equal(got, expected)
+  assert [benchmarking.strict_success(p, o, CAPACITY) for p, o in zip(problems, outputs)] == expected
