@@ -3,12 +3,7 @@
 #   parts   where a single query's T.P. goes inside `Planner.plan` (results/planner_parts_s44/parts.py), the classical
 #           planner and PTDM, 20 Mixed problems each (~3 min); then PTDM and ptdm-hybrid on 100 Mixed problems at
 #           batch 1 with session 44's later stage (every candidate together where the survivors fail; ~4 min)
-set -u -o pipefail
-python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
-export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
-export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}
-nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
-quiet() { tr '\r' '\n' | grep -v -i warp | grep -v 'plan/s\|s/plan\|^\s*$' | tail -${1:-10}; }
+source experiments/gpu_env.sh
 case ${1:-} in
   parts)
     for method in classical ptdm; do

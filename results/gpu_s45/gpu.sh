@@ -7,12 +7,7 @@
 # Session 45 ran both as one call with time boxes of 130 / 70 / 70 / 70 s on a fresh machine and every step was cut
 # (nothing came back): with no compilation cache a 2-method benchmark of 100 problems takes over 130 s there (1.7 min
 # on a machine whose cache another script had warmed). The boxes below allow for the cold compiles and sum to < 600 s.
-set -u -o pipefail
-python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
-export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
-export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}
-nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
-quiet() { tr '\r' '\n' | grep -v -i warp | grep -v 'plan/s\|s/plan\|^\s*$' | tail -${1:-10}; }
+source experiments/gpu_env.sh
 bench() {  # bench SECONDS FAMILY METHODS
   echo "### $(date -u +%T) $2: $3, 100 problems"
   timeout "$1" python3 -m experiments.benchmark --families "$2" --methods "$3" --num 100 --attempts 2 \

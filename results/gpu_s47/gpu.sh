@@ -9,12 +9,7 @@
 #   last      ATDM on the same 1,000 (250 s box: 3.8 min), then ptdm-fast and PTDM on 1,000 Cuboids problems
 #             (270 s box: the ptdm-fast row only)
 # The benchmark rewrites its JSON after every row, so a time box that cuts a run keeps the rows it finished.
-set -u -o pipefail
-python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
-export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
-export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}
-nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
-quiet() { tr '\r' '\n' | grep -v -i warp | grep -v 'plan/s\|s/plan\|^\s*$' | tail -${1:-10}; }
+source experiments/gpu_env.sh
 bench() {  # bench SECONDS FAMILY METHODS OUT [flags]
   echo "### $(date -u +%T) $2: $3, 1000 problems"
   timeout "$1" python3 -m experiments.benchmark --families "$2" --methods "$3" --num 1000 --attempts 2 \

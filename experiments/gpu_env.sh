@@ -1,0 +1,11 @@
+# Sourced by the sessions' GPU scripts (results/gpu_sNN/gpu.sh), run from the repository root on the GPU machine
+# with the wheels in .whl/ (`python -m experiments.gpu_wheels`): installs them, sets the environment (a compilation
+# cache shared by the calls on one warm machine; PTDM_JAX_COMMIT, since the machine's copy has no .git), records
+# the device in $OUT/device.txt, and defines `quiet [N]`: the last N lines of a log without progress bars or
+# MuJoCo's warp notice.
+set -u -o pipefail
+python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
+export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
+export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}
+nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
+quiet() { tr '\r' '\n' | grep -v -i warp | grep -v 'plan/s\|s/plan\|^\s*$' | tail -${1:-10}; }
