@@ -29,16 +29,24 @@ def test_the_benchmark_command_end_to_end(tmp_path, monkeypatch):
   monkeypatch.setattr(heldout, "heldout_problems", lambda family, num, seed: PROBLEMS[:num])
   buckets, warm_up = [], benchmarking.warm_up
   monkeypatch.setattr(benchmarking, "warm_up", lambda *args: buckets.append(warm_up(*args)) or buckets[-1])
+  written, write_result = [], benchmarking.write_result
+
+  def recording_write(name, payload, *args):
+    written.append(payload["complete"])
+    return write_result(name, payload, *args)
+
+  monkeypatch.setattr(benchmarking, "write_result", recording_write)
   assert benchmark.main(["--families", "cuboids", "--methods", "classical,ptdm-pspace", "--num", "2",
                          "--checkpoints", str(tmp_path / "no-models"), "--out", str(tmp_path)]) == 0
   result = json.loads((tmp_path / "benchmark_cpu.json").read_text())
   assert result["num"] == 2 and result["wall_s"] > 0
+  assert written == [False, True]  # after the one row planned (the skipped one is not), then the whole result
   rows = result["families"]["cuboids"]
   assert buckets == [1]  # one warm-up plan for both sizes
   classical = rows["classical"]
   assert classical["success_rate"] == 0.5 and classical["solved_by"] == {"classical": 1}
   assert classical["durations"][0] > 0 and np.isnan(classical["durations"][1])
-  assert classical["plan_time_ms_median"] > 0 and classical["wall_s"] > 0
+  assert classical["plan_time_ms_median"] > 0 and classical["wall_s"] > 0 and classical["referee_s"] > 0
   assert np.median(classical["plan_times_ms"]) == pytest.approx(classical["plan_time_ms_median"])
   assert len(classical["iterations"]) == 2 and classical["iterations"][0] > 0
   assert "not a folder" in rows["ptdm-pspace"]["skipped"]
