@@ -12,7 +12,7 @@ optimisation included. P.R. is T.D. over the classical planner's T.D. on the pro
 D.S. is measured on the raw network paths for 2..6 samples; T.P. against the sample count on a subset.
 Writes results/benchmark_<device>.json and results/benchmark_<device>_*.png, and prints the table.
 Without a GPU the defaults finish in about 10 minutes with a cold compilation cache (session 40: 9.4 min).
-On a GPU the defaults plan 1,000 problems a family: each method's row took 2-4 min on an H200 without the
+On a GPU the defaults plan 1,000 problems a family: each method's row took 1.8-3.6 min on an H200 without the
 D.S. sweep (session 47); the JSON is rewritten after every row, so a run that is stopped keeps its finished rows.
 """
 

@@ -130,6 +130,8 @@ def strict_successes(problems, outputs, min_capacity: tuple[int, int, int] = (1,
   for start in range(0, todo.size, plans_per_call):
     group = todo[start:start + plans_per_call]
     lengths = [len(outputs[i].states) for i in group]
+    if min(lengths) == 0:
+      raise ValueError(f"outputs[{group[lengths.index(0)]}]: a successful plan without states")
     states = np.zeros((len(group), max(lengths), robot_lib.STATE_DIM), np.float32)
     for row, (i, n) in enumerate(zip(group, lengths)):
       states[row, :n] = outputs[i].states
@@ -140,5 +142,3 @@ def strict_successes(problems, outputs, min_capacity: tuple[int, int, int] = (1,
     bar.update(group.size)
   bar.close()
   return verdict
-
-

@@ -155,7 +155,8 @@ LEARNED_METHODS = {"ptdm": ("ptdm", "kse", "ptdm"), "ptdm-hybrid": ("ptdm", "kse
 # solved on 100 Cuboids and 200 Mixed, plans as long (results/spread_ds_s46, results/check_every_s46).
 # ptdm-fast, ours too: ptdm-hybrid without polishing the accepted plan, for latency on a GPU: on 1,000 held-out
 # Mixed problems on an H200, 41.9 ms median T.P. against the hybrid's 67.5 ms, 80 iterations against 200, 99.1 %
-# solved either way, plans 7 % longer (results/gpu_h200_s47). Not faster on a CPU (results/learned_parts_s47).
+# solved either way, plans 7 % longer (results/gpu_h200_s47). Not faster than PTDM on a CPU
+# (results/learned_parts_s47).
 HYBRID_OPTIONS = {"route_seeds": True, "spread": 0.75}
 METHOD_OPTIONS = {"ptdm-hybrid": HYBRID_OPTIONS, "ptdm-fast": {**HYBRID_OPTIONS, "polish": 0}}
 CHECKPOINT_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets", "checkpoints")

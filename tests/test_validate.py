@@ -309,12 +309,18 @@ def test_strict_successes_match_each_plan_checked_alone(scene, states, flags):
   hit = flags.scene_collision | flags.self_collision
   free, colliding = np.nonzero(~hit)[0], np.nonzero(hit)[0]
   other = crowded_scene(1)
-  other_hit = np.any(validate.check_states(other, states[free[:25]], candidates=CANDIDATES))
+  other_free = np.nonzero(~np.logical_or(*validate.check_states(other, states[:600], candidates=CANDIDATES)))[0]
+  # The zeros that pad a short plan to its group's length collide in `other`: only the mask keeps them out.
+  assert np.any(validate.check_states(other, np.zeros((1, robot.STATE_DIM)), candidates=CANDIDATES))
   plans = [(scene, free[:30], True), (scene, np.r_[free[:10], colliding[:1]], True), (scene, free[:5], False),
-           (other, free[:25], True), (scene, free[30:33], True)]
+           (other, other_free[:25], True), (other, other_free[25:28], True)]
+  assert len(other_free) >= 28
   problems = [SimpleNamespace(scene=s) for s, _, _ in plans]
   outputs = [SimpleNamespace(success=verdict, states=states[rows]) for _, rows, verdict in plans]
-  expected = [True, False, False, not other_hit, True]  # a planner's failure stays one
-  got = benchmarking.strict_successes(problems, outputs, CAPACITY, plans_per_call=2)  # 2 plans a call, ragged
+  expected = [True, False, False, True, True]  # a planner's failure stays one
+  # Two plans a call: the last call holds the 25- and 3-state plans in `other`, the short one padded.
+  got = benchmarking.strict_successes(problems, outputs, CAPACITY, plans_per_call=2)
   np.testing.assert_array_equal(got, expected)
   assert [benchmarking.strict_success(p, o, CAPACITY) for p, o in zip(problems, outputs)] == expected
+  with pytest.raises(ValueError, match=r"outputs\[1\]: a successful plan without states"):
+    benchmarking.strict_successes(problems[:2], [outputs[0], SimpleNamespace(success=True, states=states[:0])])

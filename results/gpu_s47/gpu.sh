@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Session 47's GPU calls (repository root on the GPU machine, carry [".whl"]), issued back to back on one warm
-# machine at commit 2e27a6c (results/gpu_h200_s47/README.md has what each gave):
+# machine at commit 2e27a6c (results/gpu_h200_s47/README.md has what each gave; the preamble, inline then, has been
+# in experiments/gpu_env.sh since 52be495):
 #   mixed     the benchmark on the first 1,000 held-out Mixed problems at batch 1: the classical planner, PTDM,
 #             ptdm-hybrid, ptdm-fast and ATDM in one run, D.S. at 2-6 samples over all 1,000, no T.P.-by-samples
 #             sweep (500 s box: only the classical row finished); then the referee A/B
