@@ -6,8 +6,10 @@ is not its iterations. Runs on any device.
 
 For each problem, each part blocked on its device work and timed alone, after one untimed call of each: the
 first round's seeds (network, pruning, initial guesses; with the classical routes where the method has them), the
-classical routes alone, the optimiser on those seeds (its iterations reported), and the whole `Planner.plan` (its
-`plan_time_ms`: both rounds where a second one runs, and the confirmation). Medians over problems of the median of
+classical routes alone, the optimiser on those seeds (its iterations reported), one acceptance test of the optimised
+candidates as a check runs it (`trajopt.assess_all`, with the exact clearances of those that pass the rest, and
+without any), and the whole `Planner.plan` (its `plan_time_ms`: both rounds where a second one runs, and the
+confirmation). Medians over problems of the median of
 `--repeats` calls. Writes parts_<device>.json in --out.
 """
 
@@ -24,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from envgen import heldout
-from ptdm_jax import benchmarking, classical
+from ptdm_jax import benchmarking, classical, trajopt
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
 
@@ -44,6 +46,8 @@ def parts(method_name: str, family: str, problems, capacity, repeats: int) -> di
   method = planner.method
   config = method.config
   routes = jax.jit(jax.vmap(lambda p: classical.route_candidates(p, classical.ClassicalConfig(trajopt=config))[:2]))
+  assess = jax.jit(lambda params, candidates, problem, measure: trajopt.assess_all(params, candidates, problem,
+                                                                                 config, measure))
   rows = []
   for p in tqdm(problems, desc=method_name, unit="problem", file=sys.stderr):
     batch, _, _ = planner._stack([p.scene], [p.start], [p.goal])
@@ -52,8 +56,18 @@ def parts(method_name: str, family: str, problems, capacity, repeats: int) -> di
     routes_ms = timed(lambda: routes(batch), repeats)[0] if method.route_seeds else 0.0
     optimise_ms, result = timed(lambda: planner_lib._optimize_candidates(batch, params, candidates, config),
                                 repeats)
+    # One acceptance test of the optimised candidates, as each check runs it: every candidate that passes the
+    # limits and goal gets its exact clearances measured, one after another; then the limits and goal alone.
+    one = lambda tree: jax.tree.map(lambda a: a[0], tree)
+    optimised, problem, each = one(result.params), one(batch), one(candidates)
+    everyone = jnp.ones(each.active.shape, bool)
+    assess_ms, assessment = timed(lambda: assess(optimised, each, problem, everyone), repeats)
+    measured = int(np.sum(np.isfinite(np.asarray(assessment.min_base_clearance))))  # NaN: not measured
+    partial_ms = timed(lambda: assess(optimised, each, problem, ~everyone), repeats)[0]
     plans = [planner.plan([p.scene], [p.start], [p.goal])[0] for _ in range(repeats + 1)][1:]
     rows.append({"seed_ms": seed_ms, "routes_ms": routes_ms, "optimise_ms": optimise_ms,
+                 "assess_ms": assess_ms, "assess_without_clearances_ms": partial_ms,
+                 "candidates_measured": measured,
                  "first_round_iterations": int(np.asarray(result.iterations)[0]),
                  "plan_ms": float(np.median([o.plan_time_ms for o in plans])),
                  "plan_iterations": plans[0].info.get("iterations"), "success": bool(plans[0].success)})
