@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 
 import jax
 import jax.numpy as jnp
@@ -32,13 +31,9 @@ from ptdm_jax import scene as scene_lib
 
 
 def timed(f, repeats: int) -> tuple[float, object]:
-  out = jax.block_until_ready(f())  # compiles on the first problem
-  times = []
-  for _ in range(repeats):
-    begin = time.perf_counter()
-    out = jax.block_until_ready(f())
-    times.append(1e3 * (time.perf_counter() - begin))
-  return float(np.median(times)), out
+  """(median ms of `repeats` calls, the output) after one untimed call (it compiles on the first problem)."""
+  out = jax.block_until_ready(f())
+  return 1e3 * benchmarking.median_seconds(f, repeats, warmup=0), out
 
 
 def parts(method_name: str, family: str, problems, capacity, repeats: int) -> dict:

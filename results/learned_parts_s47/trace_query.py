@@ -12,8 +12,6 @@ T.P.) and once traced. DIR/trace_<method>.json has the summary; on a CPU there a
 from __future__ import annotations
 
 import argparse
-import glob
-import gzip
 import json
 import os
 import sys
@@ -25,17 +23,12 @@ from envgen import heldout
 from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
-from results.optimizer_trace_s28.trace_optimize import kernel_summary
+from results.optimizer_trace_s28.trace_optimize import kernel_summary, trace_events
 
 
 def gaps(trace_dir: str, top: int = 15) -> dict:
   """Idle time between the device kernels of the trace, in all and the `top` longest gaps."""
-  path = glob.glob(os.path.join(trace_dir, "**", "perfetto_trace.json.gz"), recursive=True)[0]
-  events = json.load(gzip.open(path))
-  events = events["traceEvents"] if isinstance(events, dict) else events
-  names = {e["pid"]: e["args"]["name"] for e in events if e.get("ph") == "M" and e.get("name") == "process_name"}
-  device = sorted((e for e in events if e.get("ph") == "X" and "GPU" in names.get(e.get("pid"), "")),
-                  key=lambda e: e["ts"])
+  device = sorted(trace_events(trace_dir)[0], key=lambda e: e["ts"])
   if not device:
     return {}
   found, end, previous = [], device[0]["ts"] + device[0]["dur"], device[0]["name"]

@@ -24,16 +24,22 @@ from envgen import heldout
 from ptdm_jax import benchmarking, planner as planner_lib, scene as scene_lib, trajopt
 
 
-def kernel_summary(trace_dir: str) -> dict:
-  """Device-side events of the perfetto trace: count, busy time, span, and the largest by name and name stack."""
+def trace_events(trace_dir: str) -> tuple[list, list, list[str]]:
+  """(device events, host events, process names) of the perfetto trace under `trace_dir`."""
   path = glob.glob(os.path.join(trace_dir, "**", "perfetto_trace.json.gz"), recursive=True)[0]
   events = json.load(gzip.open(path))
   events = events["traceEvents"] if isinstance(events, dict) else events
   names = {e["pid"]: e["args"]["name"] for e in events if e.get("ph") == "M" and e.get("name") == "process_name"}
   device = [e for e in events if e.get("ph") == "X" and "GPU" in names.get(e.get("pid"), "")]
   host = [e for e in events if e.get("ph") == "X" and "GPU" not in names.get(e.get("pid"), "")]
+  return device, host, sorted(set(names.values()))
+
+
+def kernel_summary(trace_dir: str) -> dict:
+  """Device-side events of the perfetto trace: count, busy time, span, and the largest by name and name stack."""
+  device, host, processes = trace_events(trace_dir)
   if not device:
-    return {"processes": sorted(set(names.values())), "device_events": 0,
+    return {"processes": processes, "device_events": 0,
             "host_events_by_name": collections.Counter(e["name"] for e in host).most_common(25)}
   by_name, by_stack = collections.defaultdict(lambda: [0, 0.0]), collections.defaultdict(lambda: [0, 0.0])
   for e in device:
@@ -47,7 +53,7 @@ def kernel_summary(trace_dir: str) -> dict:
   top = lambda table: [{"name": k, "count": c, "us": round(t, 1)} for k, (c, t) in
                        sorted(table.items(), key=lambda kv: -kv[1][1])[:40]]
   start, end = min(e["ts"] for e in device), max(e["ts"] + e["dur"] for e in device)
-  return {"processes": sorted(set(names.values())), "device_events": len(device),
+  return {"processes": processes, "device_events": len(device),
           "device_busy_us": round(sum(e["dur"] for e in device), 1), "device_span_us": round(end - start, 1),
           "example_args": [e.get("args", {}) for e in device[:3]],
           "host_events_by_name": collections.Counter(e["name"] for e in host).most_common(25),
