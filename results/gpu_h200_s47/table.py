@@ -2,7 +2,7 @@
 S.R., T.P., T.D., P.R. against the classical row of the same problems, who solves what, and T.P. against
 iterations (the fixed part of a query). Prints them and writes table.json.
 
-  python results/gpu_h200_s47/table.py
+  PYTHONPATH=. python results/gpu_h200_s47/table.py
 """
 
 from __future__ import annotations
@@ -12,6 +12,8 @@ import json
 import os
 
 import numpy as np
+
+from ptdm_jax import metrics
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MIN_PROBLEMS = 15  # an iteration count's median T.P. enters the fit when at least this many problems share it
@@ -54,7 +56,7 @@ def main() -> None:
       base = np.array(classical["durations"], dtype=float)
       both = np.isfinite(durations) & np.isfinite(base)
       solved, base_solved = np.isfinite(durations), np.isfinite(base)
-      entry |= {"planning_ratio": float(np.mean(durations[both] / base[both])), "both_solved": int(both.sum()),
+      entry |= {"planning_ratio": metrics.planning_ratio(durations, base), "both_solved": int(both.sum()),
                 "solved_only_by_it": int(np.sum(solved & ~base_solved)),
                 "solved_only_by_classical": int(np.sum(base_solved & ~solved))}
     if method != "classical":
