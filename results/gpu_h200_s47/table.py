@@ -1,8 +1,9 @@
-"""Rebuilds this folder's tables from its benchmark JSON files (rows of three calls on one H200, same code):
-S.R., T.P., T.D., P.R. against the classical row of the same problems, who solves what, and T.P. against
-iterations (the fixed part of a query). Prints them and writes table.json.
+"""Rebuilds a GPU session's tables from its benchmark JSON files (DIR/*/benchmark_<device>.json: rows of calls on
+one machine, same code; DIR is this folder unless given): S.R., T.P., T.D., P.R. against the classical row of the
+same problems, who solves what, and T.P. against iterations (the fixed part of a query). Prints them and writes
+DIR/table.json.
 
-  PYTHONPATH=. python results/gpu_h200_s47/table.py
+  PYTHONPATH=. python results/gpu_h200_s47/table.py [DIR]
 """
 
 from __future__ import annotations
@@ -10,22 +11,24 @@ from __future__ import annotations
 import glob
 import json
 import os
+import sys
 
 import numpy as np
 
 from ptdm_jax import metrics
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 MIN_PROBLEMS = 15  # an iteration count's median T.P. enters the fit when at least this many problems share it
 MAX_ITERATIONS = 400  # past it, second-round problems (PTDM's 1,200)
 
 
-def rows() -> dict:
+def rows(folder: str) -> dict:
   out = {}
-  for path in sorted(glob.glob(os.path.join(HERE, "*", "benchmark_h200.json"))):
+  for path in sorted(glob.glob(os.path.join(folder, "*", "benchmark_*.json"))):
     for family, methods in json.load(open(path))["families"].items():
       for method, row in methods.items():
-        out[(family, method)] = row | {"file": os.path.relpath(path, HERE)}
+        if (family, method) in out:
+          raise ValueError(f"{family} {method}: a row in {out[family, method]['file']} and in {path}")
+        out[(family, method)] = row | {"file": os.path.relpath(path, folder)}
   return out
 
 
@@ -42,8 +45,9 @@ def fixed_part(row) -> dict:
 
 
 def main() -> None:
+  folder = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
   table = {}
-  all_rows = rows()
+  all_rows = rows(folder)
   for (family, method), row in all_rows.items():
     durations = np.array(row["durations"], dtype=float)
     entry = {"file": row["file"], "problems": row["problems"], "success_rate": row["success_rate"],
@@ -64,7 +68,7 @@ def main() -> None:
     table[f"{family} {method}"] = entry
     print(f"{family:8} {method:12} " + "  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
                                                   for k, v in entry.items() if k != "file"))
-  with open(os.path.join(HERE, "table.json"), "w") as f:
+  with open(os.path.join(folder, "table.json"), "w") as f:
     json.dump(table, f, indent=1)
 
 
