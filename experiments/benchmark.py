@@ -88,6 +88,9 @@ def diversity(method: planner_lib.LearnedMethod, problems, counts, capacity: tup
   return {n: float(np.mean([scores[n] for scores in per_problem])) for n in counts}
 
 
+REFEREE_REFUSAL = "the MJX referee found a collision (scene or self) in a plan the planner accepted"
+
+
 def row_of(problems, outputs, min_capacity) -> dict:
   # The referee checks every 0.01 s state: on a CPU it takes longer than the planning.
   began = time.perf_counter()
@@ -103,6 +106,9 @@ def row_of(problems, outputs, min_capacity) -> dict:
           "plan_times_ms": times.tolist(), "iterations": [o.info.get("iterations") for o in outputs],
           # Who made each strict success: the method itself, or its fallback.
           "solved_by": dict(collections.Counter(o.info.get("expert", o.method) for o, s in zip(outputs, strict) if s)),
+          # Why each problem failed, by id: the planner's reason, or the referee's where it refused a plan.
+          "failures": {p.id: o.info["failure"] if not o.success else REFEREE_REFUSAL
+                       for p, o, s in zip(problems, outputs, strict) if not s},
           "referee_s": referee_s}  # untimed in T.P.; a row's wall time includes it
 
 
@@ -122,6 +128,16 @@ def print_table(result: dict) -> None:
       print(f"{family:8} {method:{width}} {100 * r['success_rate']:6.1f} {r['plan_time_ms_median']:11.1f} "
             f"{r['plan_time_ms_p95']:11.1f} {fmt(r['duration_s_mean'], '7.2f')} "
             f"{fmt(r.get('planning_ratio'), '6.3f')} {fmt(ds, '6.3f')}")
+
+
+def print_failures(result: dict) -> None:
+  """Each row's failures counted by the first clause of their reasons (the JSON has each problem's whole one)."""
+  for family, rows in result["families"].items():
+    for method, r in rows.items():
+      if r.get("failures"):
+        counts = collections.Counter(reason.split(";")[0] for reason in r["failures"].values())
+        print(f"{family} {method}: {len(r['failures'])} failed: "
+              + "; ".join(f"{n} {reason}" for reason, n in counts.most_common()))
 
 
 def plot(result: dict, prefix: str) -> list[str]:
@@ -252,6 +268,7 @@ def main(argv=None) -> int:
   result["wall_s"] = time.perf_counter() - began
   path = benchmarking.write_result("benchmark", {**result, "complete": True}, args.out)
   print_table(result)
+  print_failures(result)
   for p in plot(result, path[:-len(".json")]):
     print(f"wrote {p}", file=sys.stderr)
   print(f"wrote {path}; {result['wall_s'] / 60:.1f} min in all", file=sys.stderr)

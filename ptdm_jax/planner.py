@@ -114,6 +114,8 @@ class Method:
   attempts: int = 1
   stages: int = 1
 
+  optimiser_config: trajopt.TrajOptConfig  # its optimiser's settings (the acceptance test's tolerances)
+
   def solve(self, problems: trajopt.PlanningProblem, attempt: int = 0,
             stage: int = 0) -> tuple[trajopt.Result, trajopt.Candidate]:
     raise NotImplementedError
@@ -131,6 +133,10 @@ class ClassicalMethod(Method):
   def __init__(self, config: classical.ClassicalConfig = classical.ClassicalConfig()):
     self.config = config
     self._solve = jax.jit(vmap_unless_single(classical.plan, (0, None)), static_argnums=1)
+
+  @property
+  def optimiser_config(self) -> trajopt.TrajOptConfig:
+    return self.config.trajopt
 
   def solve(self, problems, attempt=0, stage=0):
     out = self._solve(problems, self.config)
@@ -294,6 +300,10 @@ class LearnedMethod(Method):
                                     jnp.int32(attempt * self.num_samples))
     config = dataclasses.replace(self.config, survivors=0) if stage == 1 else self.config
     return _optimize_candidates(problems, params, candidates, config), candidates
+
+  @property
+  def optimiser_config(self) -> trajopt.TrajOptConfig:
+    return self.config
 
   def replicate(self, sharding):
     self._replicated = jax.device_put(self.model, sharding)
@@ -624,11 +634,17 @@ class Planner:
     confirmed = self._confirm(scenes, trajectories, accepted)
     trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
                                             confirmed)
+    # The least bad candidate's assessment says why a problem failed; fetched only when one did.
+    least_bad = (jax.device_get(jax.tree.map(lambda a: a[np.arange(rows), np.asarray(result.best)],
+                                             result.assessment)) if not success[:len(todo)].all() else None)
     confirm_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
     for j, i in enumerate(todo):
       states, verdict, reason = confirmed[j]
       if not routed[j]:
         reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
+      elif not success[j]:
+        check = trajopt.failed_checks(jax.tree.map(lambda a: a[j], least_bad), self.method.optimiser_config)
+        reason = f"{reason}; the least bad candidate: {check}"
       o = outcome[i]
       outcome[i] = _Outcome(jax.tree.map(lambda x: x[j], trajectories), states, verdict, reason,
                             o.time_ms + solve_ms + confirm_ms, o.iterations + int(iterations[j]), attempt,

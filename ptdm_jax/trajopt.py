@@ -11,6 +11,7 @@ keeps the shortest feasible one (optionally polished further on its own); vmap i
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, Callable, NamedTuple
 
 import jax
@@ -598,6 +599,23 @@ def _best(assessment: Assessment) -> jax.Array:
              + assessment.goal_error)
   score = jnp.where(assessment.feasible, assessment.duration, 1e6 + jnp.nan_to_num(badness, nan=1e6))
   return jnp.argmin(score)
+
+
+def failed_checks(assessment: Assessment, config: TrajOptConfig) -> str:
+  """The checks one candidate's host-side assessment fails, in words (a failed plan's reason); clearances left
+  unmeasured (NaN) are not reported."""
+  a = jax.tree.map(float, assessment)
+  found = [] if math.isfinite(a.duration) else ["no finite duration"]
+  if a.worst_limit_ratio > 1.0 + config.limit_tolerance:
+    found.append(f"a limit exceeded {a.worst_limit_ratio:.3f}-fold")
+  if a.max_self_overlap > 0.0:
+    found.append(f"arm spheres overlapping by {1e3 * a.max_self_overlap:.1f} mm")
+  if a.goal_error > config.goal_tolerance:
+    found.append(f"the goal missed by {a.goal_error:.3f} m")
+  for part, value in (("base", a.min_base_clearance), ("arm", a.min_arm_clearance)):
+    if value < 0.0:
+      found.append(f"the {part} {-1e3 * value:.1f} mm too close to the scene")
+  return ", ".join(found) or "no failed check (an inactive candidate)"
 
 
 def best_trajectory(result: Result, candidates: Candidate, problem: PlanningProblem) -> traj_lib.Trajectory:

@@ -22,7 +22,7 @@ PROBLEMS = [scene_io.Problem("easy", scene_lib.make_scene(boxes=scene_lib.room_w
                              np.array([-2.5, 0.0, 0.0] + TUCKED), np.array([2.5, 0.0, 0.0] + TUCKED))]
 
 
-def test_the_benchmark_command_end_to_end(tmp_path, monkeypatch):
+def test_the_benchmark_command_end_to_end(tmp_path, monkeypatch, capsys):
   """Both problems planned by one compiled program (the family's capacity floor), the easy one solved and checked
   by the referee, the enclosed one refused; a method without a checkpoint skipped; the table and the plots."""
   assert scene_lib.common_capacity([PROBLEMS[0].scene]) != scene_lib.common_capacity([PROBLEMS[1].scene])
@@ -49,9 +49,22 @@ def test_the_benchmark_command_end_to_end(tmp_path, monkeypatch):
   assert classical["plan_time_ms_median"] > 0 and classical["wall_s"] > 0 and classical["referee_s"] > 0
   assert np.median(classical["plan_times_ms"]) == pytest.approx(classical["plan_time_ms_median"])
   assert len(classical["iterations"]) == 2 and classical["iterations"][0] > 0
+  assert list(classical["failures"]) == ["enclosed"] and "no base route" in classical["failures"]["enclosed"]
   assert "not a folder" in rows["ptdm-pspace"]["skipped"]
+  assert "cuboids classical: 1 failed: 1 no base route from start to goal" in capsys.readouterr().out
   for plot in ("samples", "encoders"):
     assert (tmp_path / f"benchmark_cpu_{plot}.png").stat().st_size > 0
+
+
+def test_a_plan_the_referee_refuses_is_a_failure_with_the_referees_reason():
+  """A plan the planner calls a success, straight through the ring of walls: the row counts it failed, and says
+  that the referee refused it."""
+  problem = PROBLEMS[1]
+  states = np.linspace(problem.start, problem.goal, 101)
+  through = planner_lib.PlanOutput(id=problem.id, method="classical", success=True, plan_time_ms=1.0, duration_s=1.0,
+                                   states=states)
+  row = benchmark.row_of([problem], [through], (1, 1, 1))
+  assert row["success_rate"] == 0.0 and row["failures"] == {"enclosed": benchmark.REFEREE_REFUSAL}
 
 
 def test_a_bad_capacity_floor_is_refused():

@@ -54,6 +54,9 @@ def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planne
   easy, enclosed = _plan(ptdm_planner, [EASY, ENCLOSED])
   _check_plan(easy, EASY[0])
   assert not enclosed.success and enclosed.states is None
+  why = enclosed.info["failure"]  # the least bad candidate's failed checks, in words
+  assert why.startswith("no candidate passed the optimiser's acceptance test; the least bad candidate: ")
+  assert "too close to the scene" in why or "limit exceeded" in why or "goal missed" in why, why
   (alone,) = _plan(ptdm_planner, [EASY])
   assert alone.success
   # Seen on CI's CPU: 240 vs 260 iterations, 6.170 vs 6.176 s (0.1 %); the bound is the classical planner's.
@@ -176,9 +179,10 @@ def test_a_failed_plan_is_replanned_by_the_classical_fallback(ptdm_planner, monk
   _check_plan(easy, EASY[0])
   assert easy.method == "ptdm" and easy.info["expert"] == "classical"
   assert not enclosed.success and enclosed.states is None
-  assert enclosed.info["failure"] == ("no candidate passed the optimiser's acceptance test; the classical fallback: "
-                                      "no base route from start to goal (every passage blocked for the base or the "
-                                      "arm's fixed column)")
+  why = enclosed.info["failure"]
+  assert why.startswith("no candidate passed the optimiser's acceptance test; the least bad candidate: ")
+  assert why.endswith("; the classical fallback: no base route from start to goal (every passage blocked for the "
+                      "base or the arm's fixed column)")
   with pytest.raises(ValueError, match="is the method itself"):
     planner_lib.Planner("classical", fallback="classical")
   with pytest.raises(ValueError, match="fallback: expected one of"):

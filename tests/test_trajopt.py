@@ -296,6 +296,18 @@ def test_lbfgs_direction_is_the_bfgs_inverse_hessian_times_the_gradient(pairs):
   np.testing.assert_allclose(np.asarray(direction), -h @ grad, rtol=1e-4, atol=1e-4 * np.linalg.norm(h @ grad))
 
 
+def test_failed_checks_name_each_failed_check_and_skip_unmeasured_clearances():
+  config = trajopt.TrajOptConfig()
+  passing = trajopt.Assessment(feasible=False, duration=5.0, worst_limit_ratio=1.005, min_base_clearance=np.nan,
+                               min_arm_clearance=0.01, max_self_overlap=0.0, goal_error=0.005)
+  assert trajopt.failed_checks(passing, config) == "no failed check (an inactive candidate)"
+  failing = passing._replace(duration=np.inf, worst_limit_ratio=1.25, max_self_overlap=0.002, goal_error=0.05,
+                             min_base_clearance=-0.004, min_arm_clearance=-0.0125)
+  assert trajopt.failed_checks(failing, config) == (
+      "no finite duration, a limit exceeded 1.250-fold, arm spheres overlapping by 2.0 mm, the goal missed by 0.050 m, "
+      "the base 4.0 mm too close to the scene, the arm 12.5 mm too close to the scene")
+
+
 @pytest.mark.parametrize("x", [-1.0, 0.0, 0.01, 0.02, 0.5])
 def test_smooth_relu_is_c2_with_finite_gradients(x):
   w = 0.02
