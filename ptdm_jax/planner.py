@@ -114,7 +114,10 @@ class Method:
   attempts: int = 1
   stages: int = 1
 
-  optimiser_config: trajopt.TrajOptConfig  # its optimiser's settings (the acceptance test's tolerances)
+  @property
+  def optimiser_config(self) -> trajopt.TrajOptConfig:
+    """Its optimiser's settings (the acceptance test's tolerances)."""
+    raise NotImplementedError
 
   def solve(self, problems: trajopt.PlanningProblem, attempt: int = 0,
             stage: int = 0) -> tuple[trajopt.Result, trajopt.Candidate]:
@@ -634,17 +637,18 @@ class Planner:
     confirmed = self._confirm(scenes, trajectories, accepted)
     trajectories = self._confirm_runners_up(result, candidates, batch_problems, scenes, trajectories, accepted,
                                             confirmed)
-    # The least bad candidate's assessment says why a problem failed; fetched only when one did.
-    least_bad = (jax.device_get(jax.tree.map(lambda a: a[np.arange(rows), np.asarray(result.best)],
-                                             result.assessment)) if not success[:len(todo)].all() else None)
     confirm_ms = 1e3 * (time.perf_counter() - begin) / len(todo)
+    # Why a problem failed the method's last call: its least bad candidate's checks (untimed; a reason only).
+    last = attempt == self.method.attempts - 1 and stage == self.method.stages - 1
+    explain = last and not success[:len(todo)].all()
+    assessment, best = jax.device_get((result.assessment, result.best)) if explain else (None, None)
     for j, i in enumerate(todo):
       states, verdict, reason = confirmed[j]
       if not routed[j]:
         reason = "no base route from start to goal (every passage blocked for the base or the arm's fixed column)"
-      elif not success[j]:
-        check = trajopt.failed_checks(jax.tree.map(lambda a: a[j], least_bad), self.method.optimiser_config)
-        reason = f"{reason}; the least bad candidate: {check}"
+      elif not success[j] and assessment is not None:
+        least_bad = jax.tree.map(lambda a: a[j, best[j]], assessment)
+        reason = f"{reason}; the least bad candidate: {trajopt.failed_checks(least_bad, self.method.optimiser_config)}"
       o = outcome[i]
       outcome[i] = _Outcome(jax.tree.map(lambda x: x[j], trajectories), states, verdict, reason,
                             o.time_ms + solve_ms + confirm_ms, o.iterations + int(iterations[j]), attempt,

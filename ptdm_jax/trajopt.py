@@ -11,6 +11,7 @@ keeps the shortest feasible one (optionally polished further on its own); vmap i
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any, Callable, NamedTuple
 
@@ -245,12 +246,26 @@ def assess_without_scene(params: Params, candidate: Candidate, problem: Planning
   worst = 1.0 + jnp.max(jnp.array([viol.coupling.max(), viol.accel.max(), viol.joint_speed.max(),
                                    viol.joint_accel.max(), viol.joint_limits.max()]))
   goal_error = jnp.linalg.norm(samples.states[-1, :2] - problem.goal[:2])
-  self_overlap = viol.self_collision.max()
-  passes = ((worst <= 1.0 + config.limit_tolerance) & (self_overlap <= 0.0) & (goal_error <= config.goal_tolerance)
-            & jnp.isfinite(traj.duration) & candidate.active)
   unmeasured = jnp.asarray(jnp.nan, traj.duration.dtype)
-  return Assessment(passes, traj.duration, worst, unmeasured, unmeasured, self_overlap, goal_error), \
-      samples.states, centres
+  partial = Assessment(candidate.active, traj.duration, worst, unmeasured, unmeasured, viol.self_collision.max(),
+                       goal_error)
+  checks = passed_checks(partial, config)
+  passes = candidate.active & functools.reduce(jnp.logical_and, (checks[c] for c in SCENELESS_CHECKS))
+  return partial._replace(feasible=passes), samples.states, centres
+
+
+# The acceptance test's checks (`passed_checks`): the first four need no scene.
+SCENELESS_CHECKS = ("duration", "limits", "self-collision", "goal")
+
+
+def passed_checks(assessment: Assessment, config: TrajOptConfig) -> dict[str, Any]:
+  """Whether each check of the acceptance test passes, from an assessment's values (jax or host floats). NaN
+  fails, so an unmeasured clearance fails its check."""
+  a = assessment
+  # (x - x == 0 is isfinite for jax arrays and host floats alike: inf - inf and NaN - NaN are NaN)
+  return {"duration": a.duration - a.duration == 0.0, "limits": a.worst_limit_ratio <= 1.0 + config.limit_tolerance,
+          "self-collision": a.max_self_overlap <= 0.0, "goal": a.goal_error <= config.goal_tolerance,
+          "base clearance": a.min_base_clearance >= 0.0, "arm clearance": a.min_arm_clearance >= 0.0}
 
 
 def exact_clearances(states: jax.Array, centres: jax.Array, problem: PlanningProblem,
@@ -279,8 +294,9 @@ def assess_all(params: Params, candidates: Candidate, problem: PlanningProblem, 
                         lambda: unmeasured)
 
   base, arm = jax.lax.map(clearances, (states, centres, measure)).T
-  return partial._replace(feasible=measure & (base >= 0.0) & (arm >= 0.0), min_base_clearance=base,
-                          min_arm_clearance=arm)
+  done = partial._replace(min_base_clearance=base, min_arm_clearance=arm)
+  checks = passed_checks(done, config)
+  return done._replace(feasible=measure & checks["base clearance"] & checks["arm clearance"])
 
 
 def trapezoid_time(distance: jax.Array, max_rate: float, max_accel: float) -> jax.Array:
@@ -564,12 +580,12 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   else:
     progress = run(state, candidates, config.max_iterations, config.check_every)
     assessment, iterations = complete(progress, candidates), progress.iteration
-  x, best = progress.search.x, _best(assessment)
+  x, best = progress.search.x, _best(assessment, candidates.active)
   if config.polish_iterations:
     x, assessment, polished = jax.lax.cond(
         assessment.feasible[best], lambda: polish(progress, candidates, assessment, best),
         lambda: (x, assessment, jnp.asarray(0)))
-    iterations, best = iterations + polished, _best(assessment)
+    iterations, best = iterations + polished, _best(assessment, candidates.active)
   return Result(unravel_all(x), assessment, best, jnp.any(assessment.feasible), iterations)
 
 
@@ -591,31 +607,29 @@ def latest_passing(points: jax.Array, count: jax.Array, last: jax.Array, checked
   return x, done, passes(done)
 
 
-def _best(assessment: Assessment) -> jax.Array:
-  """The shortest feasible candidate; if none is feasible, the least bad (see `Result.best`)."""
+def _best(assessment: Assessment, active: jax.Array) -> jax.Array:
+  """The shortest feasible candidate; if none is feasible, the least bad active one (see `Result.best`)."""
   # fmax: clearances left unmeasured (NaN, see `assess_all`) add nothing
   badness = (jnp.maximum(assessment.worst_limit_ratio - 1.0, 0.0) + jnp.fmax(-assessment.min_base_clearance, 0.0)
              + jnp.fmax(-assessment.min_arm_clearance, 0.0) + jnp.maximum(assessment.max_self_overlap, 0.0)
              + assessment.goal_error)
   score = jnp.where(assessment.feasible, assessment.duration, 1e6 + jnp.nan_to_num(badness, nan=1e6))
-  return jnp.argmin(score)
+  return jnp.argmin(jnp.where(active, score, jnp.inf))
 
 
 def failed_checks(assessment: Assessment, config: TrajOptConfig) -> str:
-  """The checks one candidate's host-side assessment fails, in words (a failed plan's reason); clearances left
-  unmeasured (NaN) are not reported."""
+  """The checks one candidate's host-side assessment fails (`passed_checks`), in words, for a failed plan's reason;
+  clearances left unmeasured (NaN: another check failed first) are not reported."""
   a = jax.tree.map(float, assessment)
-  found = [] if math.isfinite(a.duration) else ["no finite duration"]
-  if a.worst_limit_ratio > 1.0 + config.limit_tolerance:
-    found.append(f"a limit exceeded {a.worst_limit_ratio:.3f}-fold")
-  if a.max_self_overlap > 0.0:
-    found.append(f"arm spheres overlapping by {1e3 * a.max_self_overlap:.1f} mm")
-  if a.goal_error > config.goal_tolerance:
-    found.append(f"the goal missed by {a.goal_error:.3f} m")
-  for part, value in (("base", a.min_base_clearance), ("arm", a.min_arm_clearance)):
-    if value < 0.0:
-      found.append(f"the {part} {-1e3 * value:.1f} mm too close to the scene")
-  return ", ".join(found) or "no failed check (an inactive candidate)"
+  values = {"duration": "no finite duration",
+            "limits": f"a limit exceeded {a.worst_limit_ratio:.3f}-fold",
+            "self-collision": f"arm spheres overlapping by {1e3 * a.max_self_overlap:.1f} mm",
+            "goal": f"the goal missed by {a.goal_error:.3f} m",
+            "base clearance": f"the base {-1e3 * a.min_base_clearance:.1f} mm too close to the scene",
+            "arm clearance": f"the arm {-1e3 * a.min_arm_clearance:.1f} mm too close to the scene"}
+  unmeasured = {"base clearance": math.isnan(a.min_base_clearance), "arm clearance": math.isnan(a.min_arm_clearance)}
+  failed = [values[name] for name, ok in passed_checks(a, config).items() if not ok and not unmeasured.get(name)]
+  return ", ".join(failed) or "no failed check"
 
 
 def best_trajectory(result: Result, candidates: Candidate, problem: PlanningProblem) -> traj_lib.Trajectory:

@@ -67,6 +67,14 @@ def test_a_plan_the_referee_refuses_is_a_failure_with_the_referees_reason():
   assert row["success_rate"] == 0.0 and row["failures"] == {"enclosed": benchmark.REFEREE_REFUSAL}
 
 
+def test_failures_are_counted_by_the_first_clause_of_their_reasons(capsys):
+  rows = {"ptdm": {"failures": {"a": "no candidate passed; the least bad candidate: x", "b": benchmark.REFEREE_REFUSAL,
+                                "c": "no candidate passed; the least bad candidate: y"}},
+          "classical": {"failures": {}}, "atdm": {"skipped": "no model"}}
+  benchmark.print_failures({"families": {"mixed": rows}})
+  assert capsys.readouterr().out == f"mixed ptdm: 3 failed: 2 no candidate passed; 1 {benchmark.REFEREE_REFUSAL}\n"
+
+
 def test_a_bad_capacity_floor_is_refused():
   with pytest.raises(ValueError, match="min_capacity"):
     planner_lib.Planner("classical", min_capacity=(0, 1, 1))

@@ -54,13 +54,25 @@ def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planne
   easy, enclosed = _plan(ptdm_planner, [EASY, ENCLOSED])
   _check_plan(easy, EASY[0])
   assert not enclosed.success and enclosed.states is None
-  why = enclosed.info["failure"]  # the least bad candidate's failed checks, in words
-  assert why.startswith("no candidate passed the optimiser's acceptance test; the least bad candidate: ")
-  assert "too close to the scene" in why or "limit exceeded" in why or "goal missed" in why, why
   (alone,) = _plan(ptdm_planner, [EASY])
   assert alone.success
   # Seen on CI's CPU: 240 vs 260 iterations, 6.170 vs 6.176 s (0.1 %); the bound is the classical planner's.
   np.testing.assert_allclose(alone.duration_s, easy.duration_s, rtol=0.01)
+
+
+def test_a_failure_names_the_checks_of_its_least_bad_candidate(ptdm_planner):
+  """A refused plan's reason ends with the checks that its last call's least bad candidate fails: the same call,
+  made here by hand."""
+  (enclosed,) = _plan(ptdm_planner, [ENCLOSED])
+  method = ptdm_planner.method
+  problems, _, _ = ptdm_planner._stack(*([x] for x in ENCLOSED))
+  result, candidates = method.solve(problems, method.attempts - 1, stage=method.stages - 1)
+  assert not bool(result.success[0])
+  least_bad = jax.tree.map(lambda a: np.asarray(a)[0, int(result.best[0])], result.assessment)
+  checks = trajopt.failed_checks(least_bad, method.optimiser_config)
+  assert checks != "no failed check"
+  assert enclosed.info["failure"] == ("no candidate passed the optimiser's acceptance test; the least bad candidate: "
+                                      + checks)
 
 
 def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_run, monkeypatch):

@@ -298,14 +298,20 @@ def test_lbfgs_direction_is_the_bfgs_inverse_hessian_times_the_gradient(pairs):
 
 def test_failed_checks_name_each_failed_check_and_skip_unmeasured_clearances():
   config = trajopt.TrajOptConfig()
-  passing = trajopt.Assessment(feasible=False, duration=5.0, worst_limit_ratio=1.005, min_base_clearance=np.nan,
+  passing = trajopt.Assessment(feasible=True, duration=5.0, worst_limit_ratio=1.005, min_base_clearance=0.02,
                                min_arm_clearance=0.01, max_self_overlap=0.0, goal_error=0.005)
-  assert trajopt.failed_checks(passing, config) == "no failed check (an inactive candidate)"
+  assert all(trajopt.passed_checks(passing, config).values())
+  assert trajopt.failed_checks(passing, config) == "no failed check"
   failing = passing._replace(duration=np.inf, worst_limit_ratio=1.25, max_self_overlap=0.002, goal_error=0.05,
                              min_base_clearance=-0.004, min_arm_clearance=-0.0125)
+  assert not any(trajopt.passed_checks(failing, config).values())
   assert trajopt.failed_checks(failing, config) == (
       "no finite duration, a limit exceeded 1.250-fold, arm spheres overlapping by 2.0 mm, the goal missed by 0.050 m, "
       "the base 4.0 mm too close to the scene, the arm 12.5 mm too close to the scene")
+  unmeasured = failing._replace(duration=5.0, min_base_clearance=np.nan, min_arm_clearance=np.nan)
+  assert trajopt.failed_checks(unmeasured, config) == (
+      "a limit exceeded 1.250-fold, arm spheres overlapping by 2.0 mm, the goal missed by 0.050 m")
+  assert trajopt.failed_checks(passing._replace(goal_error=np.nan), config) == "the goal missed by nan m"
 
 
 @pytest.mark.parametrize("x", [-1.0, 0.0, 0.01, 0.02, 0.5])

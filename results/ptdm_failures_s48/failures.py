@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from envgen import heldout
+from experiments.benchmark import REFEREE_REFUSAL
 from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
@@ -48,7 +49,7 @@ def main() -> int:
   problems = heldout.heldout_problems(args.family, len(ptdm["durations"]))
   chosen = [problems[i] for i in failed]
   capacity = scene_lib.common_capacity([p.scene for p in problems])
-  out = {"device": benchmarking.device_name(), "family": args.family, "failed_on_h100": len(failed),
+  out = {"family": args.family, "planner_seed": 0, "failed_on_h100": len(failed),
          "problems": {p.id: {"classical_h100": solved(classical["durations"][i])} for i, p in zip(failed, chosen)}}
   for attempts in (2, args.attempts):
     planner = planner_lib.Planner("ptdm", family=args.family, attempts=attempts, min_capacity=capacity)
@@ -61,14 +62,10 @@ def main() -> int:
           "strict": bool(s), "planner": bool(o.success), "reason": o.info.get("failure"),
           "rounds": o.info.get("attempt", 0) + 1, "plan_time_ms": round(o.plan_time_ms, 1)}
     out[f"solved_{attempts}_rounds"] = int(np.sum(strict))
-    out[f"reasons_{attempts}_rounds"] = dict(collections.Counter(
-        (o.info.get("failure") or "referee refused").split(";")[0] for o, s in zip(outputs, strict) if not s))
+    out[f"reasons_{attempts}_rounds"] = dict(collections.Counter(  # the least bad candidate's checks
+        (o.info.get("failure") or REFEREE_REFUSAL).split("; ")[-1] for o, s in zip(outputs, strict) if not s))
     print(attempts, "rounds:", out[f"solved_{attempts}_rounds"], "of", len(chosen), out[f"reasons_{attempts}_rounds"])
-  os.makedirs(args.out, exist_ok=True)
-  path = os.path.join(args.out, f"failures_{args.family}_{benchmarking.device_tag()}.json")
-  with open(path, "w") as f:
-    json.dump(out, f, indent=1)
-  print("wrote", path)
+  print("wrote", benchmarking.write_result(f"failures_{args.family}", out, args.out))
   return 0
 
 
