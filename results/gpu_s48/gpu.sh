@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
-# Session 48's GPU calls (repository root on the GPU machine, carry [".whl"]), issued back to back on one warm
-# machine at commit 8c6681a (results/gpu_h100_s48/ and results/lbfgs_compact_s48/ have what each gave):
+# Session 48's GPU calls (repository root on the GPU machine, carry [".whl"]; results/gpu_h100_s48/ and
+# results/lbfgs_compact_s48/ have what each gave). The first three ran back to back on one warm H100 at 8c6681a:
 #   parts     a learned query split into its parts and traced (results/learned_parts_s47/), then the classical
 #             planner and PTDM on the first 1,000 held-out Cuboids problems (250 s box: the classical row only)
 #   rows      PTDM and ATDM on the same Cuboids problems, then the classical planner and PTDM on the first 1,000
 #             held-out Indoor problems (280 s box: the classical row only). The third call ran that PTDM row alone:
 #             `bench 250 indoor ptdm 1000 indoor1000b`
-#   ab        the compact L-BFGS direction, then in ptdm_jax/trajopt.py (reverted since), against the two-loop
-#             recursion (the commit before, copied to the
-#             git-ignored .baseline/ with `git archive 8c6681a ptdm_jax | tar -x -C .baseline` and a link
-#             .baseline/assets -> ../assets; carry [".whl", ".baseline"]): the direction alone in a loop
-#             (results/lbfgs_compact_s48/micro.py), then a PTDM query's parts on 10 Mixed problems with each, then
-#             PTDM with the compact form on the first 300 held-out Mixed problems
+# The fourth ran on an H200, with results/lbfgs_compact_s48/compact.patch applied (reverted since):
+#   ab        the compact L-BFGS direction against the two-loop recursion, carrying [".whl", ".baseline"]:
+#             .baseline/ is commit 8c6681a's package (`git archive 8c6681a ptdm_jax | tar -x -C .baseline`, a link
+#             .baseline/assets -> ../assets, git-ignored). The direction alone in a loop
+#             (results/lbfgs_compact_s48/micro.py --baseline .baseline/ptdm_jax/trajopt.py), a PTDM query's parts
+#             on 10 Mixed problems with each form (the two-loop run was cut while compiling), then PTDM with the
+#             compact form on the first 300 held-out Mixed problems
 # The benchmark rewrites its JSON after every row, so a time box that cuts a run keeps the rows it finished.
 source experiments/gpu_env.sh
 bench() {  # bench SECONDS FAMILY METHODS NUM OUT [flags]

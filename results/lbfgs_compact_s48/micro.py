@@ -1,8 +1,8 @@
 """The L-BFGS direction alone, inside a loop as the optimiser runs it (session 48): the compact form of Byrd,
 Nocedal and Schnabel (1994), a few matrix products and two 10 x 10 triangular solves, against the two-loop
 recursion of `trajopt._lbfgs_direction` (20 dependent dot products, each a GPU kernel of its own). The compact form
-was tried in trajopt.py and reverted (README.md has why); `--baseline` takes that trial's trajopt.py instead of the
-current one for the two-loop side, as the GPU call did.
+was tried in trajopt.py and reverted (README.md has why); `--baseline` takes another trajopt.py for the two-loop
+side (the GPU call's: commit 8c6681a's, the one before the trial).
 
   PYTHONPATH=. python results/lbfgs_compact_s48/micro.py --out DIR
 
@@ -89,7 +89,8 @@ def main() -> int:
     jax.block_until_ready(loop(g))
     out[name + "_us_per_iteration"] = round(1e6 * benchmarking.median_seconds(lambda: loop(g), 7) / args.iterations, 2)
   d = directions
-  out["largest_relative_difference"] = float(np.max(np.abs(d["compact"] - d["two-loop"])) / np.max(np.abs(d["two-loop"])))
+  difference = np.max(np.abs(d["compact"] - d["two-loop"])) / np.max(np.abs(d["two-loop"]))
+  out["largest_relative_difference"] = float(difference)
   out["ratio_two_loop_over_compact"] = round(out["two-loop_us_per_iteration"] / out["compact_us_per_iteration"], 3)
   print(out)
   os.makedirs(args.out, exist_ok=True)
