@@ -364,7 +364,7 @@ class Result(NamedTuple):
 
   params: Params  # (C, ...) final variables of every candidate
   assessment: Assessment  # (C,) acceptance test of every candidate
-  # index of the shortest feasible candidate; if none is feasible, the least bad one by limits, goal error,
+  # index of the shortest feasible candidate; if none is feasible, the least bad active one by limits, goal error,
   # self-overlap and, where they were measured (see `assess_all`), clearances
   best: jax.Array
   success: jax.Array  # bool: some candidate passed

@@ -62,13 +62,13 @@ def test_ptdm_solves_easy_refuses_impossible_and_batch_equals_single(ptdm_planne
 
 def test_a_failure_names_the_checks_of_its_least_bad_candidate(ptdm_planner):
   """A refused plan's reason ends with the checks that its last call's least bad candidate fails: the same call,
-  made here by hand."""
-  (enclosed,) = _plan(ptdm_planner, [ENCLOSED])
+  made here by hand (the batch of the test above, so its compiled programs serve)."""
+  _, enclosed = _plan(ptdm_planner, [EASY, ENCLOSED])
   method = ptdm_planner.method
-  problems, _, _ = ptdm_planner._stack(*([x] for x in ENCLOSED))
+  problems, _, _ = ptdm_planner._stack(*zip(EASY, ENCLOSED))
   result, candidates = method.solve(problems, method.attempts - 1, stage=method.stages - 1)
-  assert not bool(result.success[0])
-  least_bad = jax.tree.map(lambda a: np.asarray(a)[0, int(result.best[0])], result.assessment)
+  assert not bool(result.success[1])
+  least_bad = jax.tree.map(lambda a: np.asarray(a)[1, int(result.best[1])], result.assessment)
   checks = trajopt.failed_checks(least_bad, method.optimiser_config)
   assert checks != "no failed check"
   assert enclosed.info["failure"] == ("no candidate passed the optimiser's acceptance test; the least bad candidate: "
@@ -86,10 +86,13 @@ def test_a_failed_round_is_retried_with_the_next_primitives(ptdm_planner, smoke_
     rounds.append((attempt, params, np.asarray(result.iterations)))
     return (result._replace(success=result.success & (attempt > 0)), candidates)
 
+  explained, failed_checks = [], trajopt.failed_checks
+  monkeypatch.setattr(trajopt, "failed_checks", lambda *args: explained.append(args) or failed_checks(*args))
   monkeypatch.setattr(method, "attempts", 2)
   monkeypatch.setattr(method, "solve", first_round_fails)
   easy, enclosed = _plan(ptdm_planner, [EASY, ENCLOSED])
   assert [r[0] for r in rounds] == [0, 1]
+  assert len(explained) == 1  # the enclosed problem's last round alone says why it failed
   assert np.max(np.abs(rounds[0][1] - rounds[1][1])) > 1e-2  # other primitives, other plans
   _check_plan(easy, EASY[0])
   assert easy.info["attempt"] == 1 and easy.info["iterations"] == rounds[0][2][0] + rounds[1][2][0]

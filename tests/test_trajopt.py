@@ -314,6 +314,18 @@ def test_failed_checks_name_each_failed_check_and_skip_unmeasured_clearances():
   assert trajopt.failed_checks(passing._replace(goal_error=np.nan), config) == "the goal missed by nan m"
 
 
+def test_the_best_candidate_is_the_shortest_feasible_else_the_least_bad_active_one():
+  nan = np.nan
+  assessment = trajopt.Assessment(feasible=np.array([False, False, False]), duration=np.array([5.0, 5.0, 5.0]),
+                                  worst_limit_ratio=np.array([1.0, 1.5, 1.2]), min_base_clearance=np.full(3, nan),
+                                  min_arm_clearance=np.full(3, nan), max_self_overlap=np.zeros(3),
+                                  goal_error=np.zeros(3))
+  assert int(trajopt._best(assessment, np.array([True, True, True]))) == 0
+  assert int(trajopt._best(assessment, np.array([False, True, True]))) == 2  # 0 is least bad, but inactive
+  feasible = assessment._replace(feasible=np.array([True, True, False]), duration=np.array([6.0, 5.0, 4.0]))
+  assert int(trajopt._best(feasible, np.array([True, True, True]))) == 1
+
+
 @pytest.mark.parametrize("x", [-1.0, 0.0, 0.01, 0.02, 0.5])
 def test_smooth_relu_is_c2_with_finite_gradients(x):
   w = 0.02
