@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Session 49's GPU calls (repository root on the GPU machine, carry [".whl"]), back to back on one warm machine:
-#   a     PTDM on the first 1,000 held-out Cuboids problems with 6 rounds (98 % needs 2 of session 48's 22
-#         failures more), then `ptdm-hybrid` on them, then `ptdm-fast` on the first 1,000 Indoor problems
-#   b     the classical planner and PTDM on the first 1,000 Mixed problems on an H100, then ATDM on Indoor
-#   c     an XLA dump of one PTDM query (the optimiser's loop after optimisation, gzipped), then DDPM on Cuboids and
-#         `ptdm-hybrid` on Indoor
+#   a     PTDM with 6 rounds on the first 1,000 held-out Cuboids problems (98 % needs 2 of session 48's 22
+#         failures more) and Mixed problems, then an XLA dump of one PTDM query (the optimiser's loop after
+#         optimisation, gzipped; the trace files copied up, since they sit too deep to come back)
+#   b     the classical planner and ATDM on the first 1,000 Mixed problems, then PTDM with 6 rounds on Indoor's
+#   c     DDPM on Cuboids' and ATDM on Indoor's
 # The benchmark rewrites its JSON after every row, so a time box that cuts a run keeps the rows it finished.
 source experiments/gpu_env.sh
 bench() {  # bench SECONDS FAMILY METHODS NUM OUT [flags]
@@ -15,20 +15,20 @@ bench() {  # bench SECONDS FAMILY METHODS NUM OUT [flags]
 case ${1:-} in
   a)
     bench 200 cuboids ptdm 1000 cuboids_att6 --attempts 6
-    bench 185 cuboids ptdm-hybrid 1000 cuboids_hybrid
-    bench 185 indoor ptdm-fast 1000 indoor_fast ;;
-  b)
-    bench 380 mixed classical,ptdm 1000 mixed1000
-    bench 190 indoor atdm 1000 indoor_atdm ;;
-  c)
+    bench 230 mixed ptdm 1000 mixed_att6 --attempts 6
     echo "### $(date -u +%T) XLA dump"
-    XLA_FLAGS="--xla_dump_to=/tmp/hlo --xla_dump_hlo_as_text" timeout 90 python3 \
+    XLA_FLAGS="--xla_dump_to=/tmp/hlo --xla_dump_hlo_as_text" timeout 100 python3 \
       results/learned_parts_s47/trace_query.py --methods ptdm --repeats 1 --out "$OUT/trace" 2>&1 | quiet 5
     ls /tmp/hlo | wc -l; du -sh /tmp/hlo
     (cd /tmp/hlo && ls -S *after_optimizations.txt | head -40 | tar czf "$OUT/hlo_after.tgz" -T -)
-    find "$OUT/trace" -name "*.trace.json.gz" -exec cp {} "$OUT/" \;  # the trace files sit too deep to come back
+    find "$OUT/trace" -name "*.trace.json.gz" -exec cp {} "$OUT/" \; ;;
+  b)
+    bench 190 mixed classical 1000 mixed_classical
+    bench 200 mixed atdm 1000 mixed_atdm
+    bench 190 indoor ptdm 1000 indoor_att6 --attempts 6 ;;
+  c)
     bench 190 cuboids ddpm 1000 cuboids_ddpm
-    bench 190 indoor ptdm-hybrid 1000 indoor_hybrid ;;
+    bench 190 indoor atdm 1000 indoor_atdm ;;
   *) echo "usage: gpu.sh a|b|c"; exit 2 ;;
 esac
 ls -la "$OUT"
