@@ -5,10 +5,11 @@
 #         optimisation, gzipped; the trace files copied up, since they sit too deep to come back)
 #   b     the classical planner and ATDM on the first 1,000 Mixed problems, then PTDM with 6 rounds on Indoor's
 #   c     DDPM on Cuboids' and ATDM on Indoor's
-#   barrier  (for a later session) a learned query's parts without and with results/gpu_h200_s49/grad_barrier.patch
-#         (the gradient's leaves materialised before flattening), then the patched query traced; it patches the
-#         machine's copy of the package. Forced on this CPU, the patched optimiser passes the straight-drive,
-#         box-avoidance and gradient tests.
+#   kernels  (for a later session) the L-BFGS direction's forms alone (results/lbfgs_gram_s49/micro.py), then a
+#         learned query's parts as committed, with results/gpu_h200_s49/grad_barrier.patch (the gradient's leaves
+#         materialised before flattening), and with results/lbfgs_gram_s49/gram.patch on top (the direction from one
+#         Gram matrix); it patches the machine's copy of the package. Both patches, forced on this CPU, pass the
+#         optimiser's tests (straight drive, screening, gradients, the BFGS direction)
 # The benchmark rewrites its JSON after every row, so a time box that cuts a run keeps the rows it finished.
 source experiments/gpu_env.sh
 bench() {  # bench SECONDS FAMILY METHODS NUM OUT [flags]
@@ -33,15 +34,17 @@ case ${1:-} in
   c)
     bench 190 cuboids ddpm 1000 cuboids_ddpm
     bench 190 indoor atdm 1000 indoor_atdm ;;
-  barrier)
+  kernels)
+    echo "### $(date -u +%T) the direction alone"
+    timeout 80 python3 results/lbfgs_gram_s49/micro.py --kernels --out "$OUT" 2>&1 | quiet 2
     parts() { timeout 150 python3 results/learned_parts_s47/parts.py --family mixed --num 20 --methods ptdm,ptdm-fast \
       --out "$OUT/$1" 2>&1 | quiet 20; }
+    apply() { patch -p1 < "$1" || git apply "$1" || exit 1; }
     echo "### $(date -u +%T) parts, as committed"; parts base
-    patch -p1 < results/gpu_h200_s49/grad_barrier.patch || git apply results/gpu_h200_s49/grad_barrier.patch || exit 1
+    apply results/gpu_h200_s49/grad_barrier.patch
     echo "### $(date -u +%T) parts, with the barrier"; parts barrier
-    echo "### $(date -u +%T) trace, with the barrier"
-    timeout 100 python3 results/learned_parts_s47/trace_query.py --methods ptdm --repeats 1 --out "$OUT/trace" 2>&1 \
-      | quiet 5 ;;
-  *) echo "usage: gpu.sh a|b|c|barrier"; exit 2 ;;
+    apply results/lbfgs_gram_s49/gram.patch
+    echo "### $(date -u +%T) parts, with the barrier and the Gram direction"; parts barrier_gram ;;
+  *) echo "usage: gpu.sh a|b|c|kernels"; exit 2 ;;
 esac
 ls -la "$OUT"
