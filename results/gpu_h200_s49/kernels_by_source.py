@@ -5,52 +5,89 @@ kernels an optimiser iteration launches, and from which function and line.
   python results/gpu_h200_s49/kernels_by_source.py MODULE.txt NAME [rows]
 
 NAME is a computation, or an instruction (a kernel named in a trace, e.g. input_concatenate_fusion.32) whose
-computation is meant; `rows` lists every kernel too. `kernels_by_source.txt` has session 49's three bodies.
+computation is meant; `rows` lists every instruction too. Counted are the body's instructions but parameters,
+tuples, constants and bitcasts: its fusions (kernels) and a few copies. `kernels_by_source.txt` has session 49's
+three bodies.
 """
+
 import collections
 import re
 import sys
 
-text = open(sys.argv[1]).read()
-section = lambda name: re.search(rf'^{name}\n(.*?)\n\n', text, re.S | re.M).group(1).splitlines()
-files = {int(l.split()[0]): l.split('"')[1].split('/')[-1] for l in section('FileNames')}
-funcs = {int(l.split()[0]): l.split('"')[1] for l in section('FunctionNames')}
-locs = {}
-for l in section('FileLocations'):
-  m = re.match(r'(\d+) \{file_name_id=(\d+) function_name_id=(\d+) line=(\d+)', l)
-  locs[int(m.group(1))] = (files[int(m.group(2))], funcs[int(m.group(3))], int(m.group(4)))
-frames = {}
-for l in section('StackFrames'):
-  m = re.match(r'(\d+) \{file_location_id=(\d+)(?: parent_frame_id=(\d+))?', l)
-  frames[int(m.group(1))] = (int(m.group(2)), int(m.group(3)) if m.group(3) else None)
-def chain(fid):
-  out = []
-  while fid and fid in frames:
-    loc, parent = frames[fid]
-    out.append(locs[loc])
-    if parent == fid: break
-    fid = parent
-  return out  # innermost first
-comps, name = {}, None
-for line in text.splitlines():
-  m = re.match(r'^(?:ENTRY )?%?([\w.\-]+) .*\{$', line)
-  if m and not line.startswith(' '): name = m.group(1); comps[name] = []
-  elif line.startswith('}'): name = None
-  elif name: comps[name].append(line)
-target = sys.argv[2]
-if target not in comps:  # the body of the while loop whose body holds this instruction
-  target = next(n for n, ls in comps.items() if any(f'%{target} = ' in l for l in ls))
-counts, rows = collections.Counter(), []
-for l in comps[target]:
-  m = re.match(r'\s*(?:ROOT )?%([\w.\-]+) = (\S+) ([a-z\-]+)\(', l)
-  if not m or m.group(3) in ('parameter', 'get-tuple-element', 'tuple', 'constant', 'bitcast'): continue
-  f = re.search(r'stack_frame_id=(\d+)', l)
-  c = chain(int(f.group(1))) if f else []
-  inner = next((x for x in c if x[0] in ('trajopt.py', 'trajectory.py', 'robot.py', 'sdf.py', 'geometry.py', 'clearance.py')), None)
-  key = f"{inner[0]}:{inner[1]}:{inner[2]}" if inner else '(no frame)'
-  counts[key] += 1
-  rows.append((m.group(1), m.group(3), m.group(2)[:30], key))
-print(target, len(rows), 'instructions')
-for k, v in counts.most_common(): print(f"{v:4d} {k}")
-if len(sys.argv) > 3:
-  for r in rows: print(*r)
+PROJECT_FILES = ("trajopt.py", "trajectory.py", "robot.py", "sdf.py", "geometry.py", "clearance.py")
+NOT_KERNELS = ("parameter", "get-tuple-element", "tuple", "constant", "bitcast")
+
+
+def section(text: str, name: str) -> list[str]:
+  return re.search(rf"^{name}\n(.*?)\n\n", text, re.S | re.M).group(1).splitlines()
+
+
+def frames_of(text: str):
+  """A function from a stack frame id to its (file, function, line) chain, innermost first."""
+  files = {int(line.split()[0]): line.split('"')[1].split("/")[-1] for line in section(text, "FileNames")}
+  functions = {int(line.split()[0]): line.split('"')[1] for line in section(text, "FunctionNames")}
+  locations, frames = {}, {}
+  for line in section(text, "FileLocations"):
+    m = re.match(r"(\d+) \{file_name_id=(\d+) function_name_id=(\d+) line=(\d+)", line)
+    locations[int(m.group(1))] = (files[int(m.group(2))], functions[int(m.group(3))], int(m.group(4)))
+  for line in section(text, "StackFrames"):
+    m = re.match(r"(\d+) \{file_location_id=(\d+)(?: parent_frame_id=(\d+))?", line)
+    frames[int(m.group(1))] = (int(m.group(2)), int(m.group(3)) if m.group(3) else None)
+
+  def chain(frame):
+    out = []
+    while frame in frames:
+      location, parent = frames[frame]
+      out.append(locations[location])
+      if parent == frame:
+        break
+      frame = parent
+    return out
+  return chain
+
+
+def computations(text: str) -> dict[str, list[str]]:
+  found, name = {}, None
+  for line in text.splitlines():
+    m = re.match(r"^(?:ENTRY )?%?([\w.\-]+) .*\{$", line)
+    if m and not line.startswith(" "):
+      name = m.group(1)
+      found[name] = []
+    elif line.startswith("}"):
+      name = None
+    elif name:
+      found[name].append(line)
+  return found
+
+
+def main() -> int:
+  if len(sys.argv) < 3:
+    print(__doc__)
+    return 2
+  text = open(sys.argv[1]).read()
+  chain, bodies, target = frames_of(text), computations(text), sys.argv[2]
+  if target not in bodies:
+    target = next((n for n, lines in bodies.items() if any(f"%{target} = " in line for line in lines)), None)
+    if target is None:
+      sys.exit(f"{sys.argv[2]}: neither a computation nor an instruction of {sys.argv[1]}")
+  counts, rows = collections.Counter(), []
+  for line in bodies[target]:
+    m = re.match(r"\s*(?:ROOT )?%([\w.\-]+) = (\S+) ([a-z\-]+)\(", line)
+    if not m or m.group(3) in NOT_KERNELS:
+      continue
+    frame = re.search(r"stack_frame_id=(\d+)", line)
+    ours = [f for f in (chain(int(frame.group(1))) if frame else []) if f[0] in PROJECT_FILES]
+    key = f"{ours[0][0]}:{ours[0][1]}:{ours[0][2]}" if ours else "(no frame)"
+    counts[key] += 1
+    rows.append((m.group(1), m.group(3), m.group(2)[:30], key))
+  print(target, len(rows), "instructions")
+  for key, count in counts.most_common():
+    print(f"{count:4d} {key}")
+  if len(sys.argv) > 3:
+    for row in rows:
+      print(*row)
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())
