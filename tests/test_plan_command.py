@@ -185,3 +185,34 @@ def test_a_rejected_plan_gives_way_to_the_next_accepted_candidate():
   np.testing.assert_array_equal(chosen.control[0], still.control)
   assert not confirmed[1][1] and confirmed[1][2].startswith("exact check")
   np.testing.assert_array_equal(chosen.control[1], straight.control)
+
+
+def test_a_routed_problem_left_unaccepted_is_explained_and_the_padding_row_is_dropped(monkeypatch):
+  """One call of the classical planner (`_solve_rows`) for 2 problems padded to 3 rows, none accepted: the routed
+  one's reason names the checks its least bad candidate fails (not the padding row's 9-fold limit), the unrouted
+  one's says there is no route, and the padding row, failing too, is not among the problems returned unaccepted."""
+  p = planner_lib.Planner("classical")
+  nan = np.nan
+  # Row 0: routed, its least bad candidate (best = 1) exceeds a limit 1.05-fold; row 1: no route; row 2: padding.
+  assessment = trajopt.Assessment(
+      feasible=np.zeros((3, 2), bool), duration=np.full((3, 2), 3.0),
+      worst_limit_ratio=np.array([[1.2, 1.05], [1.0, 1.0], [9.0, 9.0]]), min_base_clearance=np.full((3, 2), nan),
+      min_arm_clearance=np.full((3, 2), nan), max_self_overlap=np.zeros((3, 2)), goal_error=np.zeros((3, 2)))
+  result = trajopt.Result(params=None, assessment=assessment, best=np.array([1, 0, 0]),
+                          success=np.zeros(3, bool), iterations=np.array([300, 0, 300]))
+  candidates = trajopt.Candidate(goal_yaw=np.zeros((3, 2)), active=np.array([[True, True], [False, False],
+                                                                             [True, True]]))
+  calls = []
+  monkeypatch.setattr(p.method, "solve", lambda problems, attempt, stage=0: calls.append(attempt) or (result,
+                                                                                                      candidates))
+  monkeypatch.setattr(p, "_best", lambda result, candidates, problems: jax.tree.map(
+      lambda x: np.stack([x] * 3), _straight_trajectory(1.0)))
+  problems = trajopt.PlanningProblem(start=np.zeros((3, robot.STATE_DIM)), goal=None, scene=None, sdf_grid=None,
+                                     base_grid=None)
+  outcome = [planner_lib._Outcome(expert="classical") for _ in range(2)]
+  unaccepted = p._solve_rows(problems, scene_lib.pad_and_stack([FREE_ROOM] * 3), [0, 1], 3, 0, 0, outcome, 1)
+  assert calls == [0] and unaccepted == [0, 1]
+  assert outcome[0].reason == ("no candidate passed the optimiser's acceptance test; the least bad candidate: a limit "
+                               "exceeded 1.050-fold")
+  assert outcome[1].reason.startswith("no base route from start to goal")
+  assert not outcome[0].verdict and not outcome[1].verdict and outcome[0].iterations == 300
