@@ -215,4 +215,5 @@ def test_a_routed_problem_left_unaccepted_is_explained_and_the_padding_row_is_dr
   assert outcome[0].reason == ("no candidate passed the optimiser's acceptance test; the least bad candidate: a limit "
                                "exceeded 1.050-fold")
   assert outcome[1].reason.startswith("no base route from start to goal")
-  assert not outcome[0].verdict and not outcome[1].verdict and outcome[0].iterations == 300
+  assert not outcome[0].verdict and not outcome[1].verdict
+  assert outcome[0].iterations == 300 and outcome[1].iterations == 0

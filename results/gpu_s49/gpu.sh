@@ -35,9 +35,11 @@ case ${1:-} in
     bench 190 cuboids ddpm 1000 cuboids_ddpm
     bench 190 indoor atdm 1000 indoor_atdm ;;
   kernels)
+    command -v patch || command -v git || { echo "neither patch nor git: the patches cannot be applied"; exit 1; }
     echo "### $(date -u +%T) the direction alone"
-    timeout 80 python3 results/lbfgs_gram_s49/micro.py --kernels --out "$OUT" 2>&1 | quiet 2
-    parts() { timeout 150 python3 results/learned_parts_s47/parts.py --family mixed --num 20 --methods ptdm,ptdm-fast \
+    timeout 60 python3 results/lbfgs_gram_s49/micro.py --kernels --out "$OUT" 2>&1 | quiet 2
+    # PTDM alone on 10 problems: each run compiles afresh (the code differs), and parts.py writes only at its end.
+    parts() { timeout 165 python3 results/learned_parts_s47/parts.py --family mixed --num 10 --methods ptdm \
       --out "$OUT/$1" 2>&1 | quiet 20; }
     apply() { patch -p1 < "$1" || git apply "$1" || exit 1; }
     echo "### $(date -u +%T) parts, as committed"; parts base

@@ -60,7 +60,8 @@ def kernels(fn, *args) -> int:
   """Kernels (fusions and library calls) of fn's optimised program."""
   text = jax.jit(fn).lower(*args).compile().as_text()
   entry = text[text.index("ENTRY"):]
-  return len(re.findall(r"= \S+ (?:fusion|custom-call|copy)\(", entry[:entry.index("\n}")]))
+  # (an instruction's shape may be a tuple, with spaces in it)
+  return len(re.findall(r"^\s*(?:ROOT )?%\S+ = .*? (?:fusion|custom-call|copy)\(", entry[:entry.index("\n}")], re.M))
 
 
 def memory_of_a_quadratic(rng, dim: int, pairs: int):
