@@ -29,6 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ptdm_jax import benchmarking, trajopt
+from results.lbfgs_compact_s48.micro import memory_of_a_quadratic
 
 
 def gram_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
@@ -62,15 +63,6 @@ def kernels(fn, *args) -> int:
   entry = text[text.index("ENTRY"):]
   # (an instruction's shape may be a tuple, with spaces in it)
   return len(re.findall(r"^\s*(?:ROOT )?%\S+ = .*? (?:fusion|custom-call|copy)\(", entry[:entry.index("\n}")], re.M))
-
-
-def memory_of_a_quadratic(rng, dim: int, pairs: int):
-  """Curvature pairs (slot 0 newest) of a random convex quadratic, as the optimiser stores them."""
-  a = rng.normal(size=(dim, dim))
-  hessian = a @ a.T / dim + np.eye(dim)
-  s = rng.normal(size=(pairs, dim))
-  y = s @ hessian
-  return s, y, 1.0 / np.sum(s * y, axis=1)
 
 
 def main() -> int:
