@@ -397,7 +397,12 @@ class _Progress(NamedTuple):
 
 
 def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
-  """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length."""
+  """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length. Slot 0 is the newest
+  pair; an unused slot has rho 0. On a GPU each of its dependent dot products is a kernel of its own, so there the
+  same arithmetic comes from one Gram matrix (`_gram_direction`: an H200 iteration 15 % cheaper); a CPU pays for
+  arithmetic instead, and the recursion's iteration is 12 % cheaper there (session 50)."""
+  if jax.default_backend() == "gpu":
+    return _gram_direction(grad, s, y, rho)
   q, alphas = grad, []
   for k in range(s.shape[0]):
     alphas.append(rho[k] * geometry.dot(s[k], q))
@@ -408,6 +413,31 @@ def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array
   for k in reversed(range(s.shape[0])):
     r = r + (alphas[k] - rho[k] * geometry.dot(y[k], r)) * s[k]
   return -r
+
+
+def _gram_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
+  """The two-loop recursion's direction from every dot product it needs, taken at once (an H200, 10 candidates:
+  6 kernels and 14-16 us an iteration against 21 and 31 us), then the recursion on those scalars."""
+  m = s.shape[0]
+  vectors, right = jnp.concatenate([s, y, grad[None]]), jnp.concatenate([y, grad[None]])  # (2m + 1, D), (m + 1, D)
+  # In float32 multiply-adds (no matrix unit, so no reduced-precision products): gram[i, j] = vectors_i . right_j.
+  gram = jnp.sum(vectors[:, None, :] * right[None, :, :], axis=-1)
+  sy, yy, sg, yg = gram[:m, :m], gram[m:2 * m, :m], gram[:m, m], gram[m:2 * m, m]
+  # First loop: alpha_k = rho_k s_k . q_k with q_k = grad - sum_{j<k} alpha_j y_j.
+  alphas = []
+  for k in range(m):
+    alphas.append(rho[k] * (sg[k] - sum((alphas[j] * sy[k, j] for j in range(k)), 0.0)))
+  first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.sqrt(gram[-1, -1]), 1e-12))
+  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * yy[0, 0] + 1e-30), first)
+  # Second loop, newest last: beta_k = rho_k y_k . r_k with r_k = gamma q + sum_{j>k} (alpha_j - beta_j) s_j and
+  # q = grad - sum_j alpha_j y_j.
+  betas = [None] * m
+  for k in reversed(range(m)):
+    yq = yg[k] - sum(alphas[j] * yy[k, j] for j in range(m))
+    betas[k] = rho[k] * (gamma * yq + sum(((alphas[j] - betas[j]) * sy[j, k] for j in range(k + 1, m)), 0.0))
+  alpha, beta = jnp.stack(alphas), jnp.stack(betas)
+  weights = jnp.concatenate([alpha - beta, -gamma * alpha, gamma[None]])  # r = weights . vectors
+  return -jnp.sum(weights[:, None] * vectors, axis=0)
 
 
 def _search_step(search: _Search, value: jax.Array, grad: jax.Array, config: TrajOptConfig) -> _Search:
@@ -450,7 +480,13 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   unravel_all = jax.vmap(unravel)
 
   def value_and_grad(x, multiplier, penalty, candidate):
-    return jax.value_and_grad(lambda v: objective(unravel(v), multiplier, penalty, candidate, problem, config))(x)
+    value, grad = jax.value_and_grad(objective)(unravel(x), multiplier, penalty, candidate, problem, config)
+    # Each leaf materialised before they are flattened: on a GPU, XLA otherwise fuses the duration's and the arc
+    # length's gradients (sums over every sample) into the flattening's concatenation, one thread block computing
+    # them serially (24-32 us an iteration on an H200, session 49's dump).
+    if jax.default_backend() == "gpu":
+      grad = jax.lax.optimization_barrier(grad)
+    return value, jax.flatten_util.ravel_pytree(grad)[0]
 
   value_and_grad_all = jax.vmap(value_and_grad)
   step_all = jax.vmap(_search_step, (0, 0, 0, None))

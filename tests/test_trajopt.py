@@ -271,10 +271,12 @@ def test_cost_gradients():
   check_grads(g, (params.log_duration,), order=1, modes=["rev"], atol=0.05, rtol=0.05, eps=1e-3)
 
 
+@pytest.mark.parametrize("form", ["two-loop", "gram"])
 @pytest.mark.parametrize("pairs", [0, 1, 4, 10])
-def test_lbfgs_direction_is_the_bfgs_inverse_hessian_times_the_gradient(pairs):
+def test_lbfgs_direction_is_the_bfgs_inverse_hessian_times_the_gradient(pairs, form):
   """Against the BFGS update H <- (I - rho s y^T) H (I - rho y s^T) + rho s s^T from H0 = gamma I, oldest pair
-  first, in float64; slot 0 is the newest pair and the unused slots are zero, as in the optimiser's memory."""
+  first, in float64; slot 0 is the newest pair and the unused slots are zero, as in the optimiser's memory. Both
+  forms: the recursion (this CPU's) and its Gram-matrix form (a GPU's)."""
   rng = np.random.default_rng(pairs)
   dim, memory = 40, 10
   a = rng.normal(size=(dim, dim))
@@ -292,7 +294,8 @@ def test_lbfgs_direction_is_the_bfgs_inverse_hessian_times_the_gradient(pairs):
       h = left @ h @ left.T + rho[k] * np.outer(s[k], s[k])
   else:  # no memory: steepest descent, at most unit length
     h = np.eye(dim) * min(1.0, 1.0 / np.linalg.norm(grad))
-  direction = trajopt._lbfgs_direction(*(jnp.asarray(v, jnp.float32) for v in (grad, s, y, rho)))
+  direction_of = trajopt._lbfgs_direction if form == "two-loop" else trajopt._gram_direction
+  direction = direction_of(*(jnp.asarray(v, jnp.float32) for v in (grad, s, y, rho)))
   np.testing.assert_allclose(np.asarray(direction), -h @ grad, rtol=1e-4, atol=1e-4 * np.linalg.norm(h @ grad))
 
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Session 50's GPU calls (repository root on the GPU machine, carry [".whl"]), back to back on one warm machine.
-# The first is session 49's prepared A/B: `bash results/gpu_s49/gpu.sh kernels`. Then:
+# GPU calls prepared in session 50 and not yet run (its device time went to session 49's optimiser A/B,
+# `results/gpu_h200_s50/`); from the repository root on the GPU machine, carry [".whl"], back to back on one warm
+# machine, with PTDM_JAX_COMMIT set:
 #   mixed   the classical planner, PTDM (2 rounds) and ATDM on the first 1,000 held-out Mixed problems, one card
 #   more    the rows no card has run on 1,000 problems: Cuboids `ptdm-hybrid`, Indoor ATDM and `ptdm-hybrid`
 # Boxes sized for a warm machine (a fresh one compiles for ~60 s more a row); the benchmark rewrites its JSON
