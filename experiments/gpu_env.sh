@@ -6,7 +6,7 @@
 set -u -o pipefail
 # Without the wheels nothing below would import (mujoco, ml_collections): stop at once rather than fail row by row.
 compgen -G ".whl/*.whl" > /dev/null ||
-  { echo "no wheels in .whl/: run python -m experiments.gpu_wheels here, then carry .whl"; exit 1; }
+  { echo "no wheels in .whl/: run python -m experiments.gpu_wheels here, then carry .whl" >&2; exit 1; }
 python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .whl/*.whl 2>&1 | tail -1
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jax_cache
 export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}

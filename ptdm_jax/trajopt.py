@@ -397,12 +397,16 @@ class _Progress(NamedTuple):
 
 
 def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
-  """Two-loop recursion: -H grad; with no memory, steepest descent capped to unit length. Slot 0 is the newest
-  pair; an unused slot has rho 0. On a GPU each of its dependent dot products is a kernel of its own, so there the
-  same arithmetic comes from one Gram matrix (`_gram_direction`: an H200 iteration 15 % cheaper); a CPU pays for
-  arithmetic instead, and the recursion's iteration is 12 % cheaper there (session 50)."""
-  if jax.default_backend() == "gpu":
-    return _gram_direction(grad, s, y, rho)
+  """-H grad of L-BFGS; with no memory, steepest descent capped to unit length. Slot 0 is the newest pair; an
+  unused slot has rho 0. On a GPU each of the two-loop recursion's dependent dot products is a kernel of its own, so
+  there the same arithmetic comes from one Gram matrix (an H200 iteration 15 % cheaper); on a CPU, which pays for
+  arithmetic instead, that form gains nothing (0-5 % dearer), so the recursion stays there (session 50)."""
+  form = _gram_direction if jax.default_backend() == "gpu" else _two_loop_direction
+  return form(grad, s, y, rho)
+
+
+def _two_loop_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
+  """The two-loop recursion."""
   q, alphas = grad, []
   for k in range(s.shape[0]):
     alphas.append(rho[k] * geometry.dot(s[k], q))
@@ -417,16 +421,17 @@ def _lbfgs_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array
 
 def _gram_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
   """The two-loop recursion's direction from every dot product it needs, taken at once (an H200, 10 candidates:
-  6 kernels and 14-16 us an iteration against 21 and 31 us), then the recursion on those scalars."""
+  6 kernels and 14-16 us an iteration against the recursion's 21 kernels and 31 us), then the recursion on those
+  scalars."""
   m = s.shape[0]
   vectors, right = jnp.concatenate([s, y, grad[None]]), jnp.concatenate([y, grad[None]])  # (2m + 1, D), (m + 1, D)
-  # In float32 multiply-adds (no matrix unit, so no reduced-precision products): gram[i, j] = vectors_i . right_j.
+  # In plain multiply-adds (no matrix unit, so no reduced-precision products): gram[i, j] = vectors_i . right_j.
   gram = jnp.sum(vectors[:, None, :] * right[None, :, :], axis=-1)
   sy, yy, sg, yg = gram[:m, :m], gram[m:2 * m, :m], gram[:m, m], gram[m:2 * m, m]
   # First loop: alpha_k = rho_k s_k . q_k with q_k = grad - sum_{j<k} alpha_j y_j.
   alphas = []
   for k in range(m):
-    alphas.append(rho[k] * (sg[k] - sum((alphas[j] * sy[k, j] for j in range(k)), 0.0)))
+    alphas.append(rho[k] * (sg[k] - sum(alphas[j] * sy[k, j] for j in range(k))))
   first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.sqrt(gram[-1, -1]), 1e-12))
   gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * yy[0, 0] + 1e-30), first)
   # Second loop, newest last: beta_k = rho_k y_k . r_k with r_k = gamma q + sum_{j>k} (alpha_j - beta_j) s_j and
@@ -434,7 +439,7 @@ def _gram_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array)
   betas = [None] * m
   for k in reversed(range(m)):
     yq = yg[k] - sum(alphas[j] * yy[k, j] for j in range(m))
-    betas[k] = rho[k] * (gamma * yq + sum(((alphas[j] - betas[j]) * sy[j, k] for j in range(k + 1, m)), 0.0))
+    betas[k] = rho[k] * (gamma * yq + sum((alphas[j] - betas[j]) * sy[j, k] for j in range(k + 1, m)))
   alpha, beta = jnp.stack(alphas), jnp.stack(betas)
   weights = jnp.concatenate([alpha - beta, -gamma * alpha, gamma[None]])  # r = weights . vectors
   return -jnp.sum(weights[:, None] * vectors, axis=0)

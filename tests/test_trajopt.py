@@ -294,7 +294,7 @@ def test_lbfgs_direction_is_the_bfgs_inverse_hessian_times_the_gradient(pairs, f
       h = left @ h @ left.T + rho[k] * np.outer(s[k], s[k])
   else:  # no memory: steepest descent, at most unit length
     h = np.eye(dim) * min(1.0, 1.0 / np.linalg.norm(grad))
-  direction_of = trajopt._lbfgs_direction if form == "two-loop" else trajopt._gram_direction
+  direction_of = trajopt._two_loop_direction if form == "two-loop" else trajopt._gram_direction
   direction = direction_of(*(jnp.asarray(v, jnp.float32) for v in (grad, s, y, rho)))
   np.testing.assert_allclose(np.asarray(direction), -h @ grad, rtol=1e-4, atol=1e-4 * np.linalg.norm(h @ grad))
 

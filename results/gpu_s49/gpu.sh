@@ -34,7 +34,7 @@ case ${1:-} in
   c)
     bench 190 cuboids ddpm 1000 cuboids_ddpm
     bench 190 indoor atdm 1000 indoor_atdm ;;
-  kernels)
+  kernels)  # run in session 50 (`results/gpu_h200_s50/`); its patches are applied since, so it runs no more
     command -v patch || command -v git || { echo "neither patch nor git: the patches cannot be applied"; exit 1; }
     echo "### $(date -u +%T) the direction alone"
     timeout 60 python3 results/lbfgs_gram_s49/micro.py --kernels --out "$OUT" 2>&1 | quiet 2

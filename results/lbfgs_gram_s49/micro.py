@@ -1,5 +1,6 @@
-"""The L-BFGS direction from one Gram matrix (session 49), against the two-loop recursion of
-`trajopt._lbfgs_direction`, alone in a loop as the optimiser runs it.
+"""The L-BFGS direction from one Gram matrix (session 49; since session 50 `trajopt._gram_direction`, a GPU's
+form), against the two-loop recursion (`trajopt._two_loop_direction`, a CPU's), alone in a loop as the optimiser
+runs it.
 
 On a GPU each of the two-loop recursion's 2m + 1 dot products is a kernel of its own, since each depends on the
 one before: 17 of the 55-60 kernels of an optimiser iteration (session 49's XLA dump, `../gpu_h200_s49/`). Every
@@ -32,31 +33,6 @@ from ptdm_jax import benchmarking, trajopt
 from results.lbfgs_compact_s48.micro import memory_of_a_quadratic
 
 
-def gram_direction(grad: jax.Array, s: jax.Array, y: jax.Array, rho: jax.Array) -> jax.Array:
-  """-H grad with the same H as `trajopt._lbfgs_direction` (slot 0 the newest pair, unused slots zero: rho 0)."""
-  m = s.shape[0]
-  vectors, right = jnp.concatenate([s, y, grad[None]]), jnp.concatenate([y, grad[None]])  # (2m + 1, D), (m + 1, D)
-  # Every dot product the recursion needs at once, in float32 multiply-adds (no matrix unit, so no
-  # reduced-precision products): gram[i, j] = vectors_i . right_j.
-  gram = jnp.sum(vectors[:, None, :] * right[None, :, :], axis=-1)
-  sy, yy, sg, yg = gram[:m, :m], gram[m:2 * m, :m], gram[:m, m], gram[m:2 * m, m]
-  # First loop: alpha_k = rho_k s_k . q_k with q_k = grad - sum_{j<k} alpha_j y_j.
-  alphas = []
-  for k in range(m):
-    alphas.append(rho[k] * (sg[k] - sum((alphas[j] * sy[k, j] for j in range(k)), 0.0)))
-  first = jnp.minimum(1.0, 1.0 / jnp.maximum(jnp.sqrt(gram[-1, -1]), 1e-12))
-  gamma = jnp.where(rho[0] > 0.0, 1.0 / (rho[0] * yy[0, 0] + 1e-30), first)
-  # Second loop, newest last: beta_k = rho_k y_k . r_k with r_k = gamma q + sum_{j>k} (alpha_j - beta_j) s_j and
-  # q = grad - sum_j alpha_j y_j.
-  betas = [None] * m
-  for k in reversed(range(m)):
-    yq = yg[k] - sum(alphas[j] * yy[k, j] for j in range(m))
-    betas[k] = rho[k] * (gamma * yq + sum(((alphas[j] - betas[j]) * sy[j, k] for j in range(k + 1, m)), 0.0))
-  alpha, beta = jnp.stack(alphas), jnp.stack(betas)
-  weights = jnp.concatenate([alpha - beta, -gamma * alpha, gamma[None]])  # r = weights . vectors
-  return -jnp.sum(weights[:, None] * vectors, axis=0)
-
-
 def kernels(fn, *args) -> int:
   """Kernels (fusions and library calls) of fn's optimised program."""
   text = jax.jit(fn).lower(*args).compile().as_text()
@@ -77,7 +53,7 @@ def main() -> int:
   grad = rng.normal(size=(args.candidates, 119))
   tile = lambda v: jnp.asarray(np.broadcast_to(v, (args.candidates,) + v.shape), jnp.float32)
   memory = tuple(tile(v) for v in (s, y, rho))
-  forms = {"two-loop": trajopt._lbfgs_direction, "gram": gram_direction}
+  forms = {"two-loop": trajopt._two_loop_direction, "gram": trajopt._gram_direction}
   out = {"device": benchmarking.device_name(), "jax": jax.__version__, "iterations": args.iterations,
          "candidates": args.candidates, "seed": 0}
   directions = {}
