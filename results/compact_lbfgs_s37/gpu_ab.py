@@ -30,7 +30,7 @@ _spec = importlib.util.spec_from_file_location("trace_optimize", _trace_path)
 trace_optimize = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(trace_optimize)
 
-two_loop = trajopt._lbfgs_direction
+two_loop = trajopt._two_loop_direction
 
 
 def solver_solve(r, rhs, transpose):

@@ -5,7 +5,7 @@
 #         optimisation, gzipped; the trace files copied up, since they sit too deep to come back)
 #   b     the classical planner and ATDM on the first 1,000 Mixed problems, then PTDM with 6 rounds on Indoor's
 #   c     DDPM on Cuboids' and ATDM on Indoor's
-#   kernels  (for a later session) the L-BFGS direction's forms alone (results/lbfgs_gram_s49/micro.py), then a
+#   kernels  (run in session 50) the L-BFGS direction's forms alone (results/lbfgs_gram_s49/micro.py), then a
 #         learned query's parts as committed, with results/gpu_h200_s49/grad_barrier.patch (the gradient's leaves
 #         materialised before flattening), and with results/lbfgs_gram_s49/gram.patch on top (the direction from one
 #         Gram matrix); it patches the machine's copy of the package. Both patches, forced on this CPU, pass the
@@ -34,7 +34,7 @@ case ${1:-} in
   c)
     bench 190 cuboids ddpm 1000 cuboids_ddpm
     bench 190 indoor atdm 1000 indoor_atdm ;;
-  kernels)  # run in session 50 (`results/gpu_h200_s50/`); its patches are applied since, so it runs no more
+  kernels)  # run in session 50 (`results/gpu_h200_s50/`); its patches no longer apply: it stops after the base parts
     command -v patch || command -v git || { echo "neither patch nor git: the patches cannot be applied"; exit 1; }
     echo "### $(date -u +%T) the direction alone"
     timeout 60 python3 results/lbfgs_gram_s49/micro.py --kernels --out "$OUT" 2>&1 | quiet 2

@@ -1,8 +1,8 @@
 """The L-BFGS direction alone, inside a loop as the optimiser runs it (session 48): the compact form of Byrd,
 Nocedal and Schnabel (1994), a few matrix products and two 10 x 10 triangular solves, against the two-loop
-recursion of `trajopt._lbfgs_direction` (20 dependent dot products, each a GPU kernel of its own). The compact form
-was tried in trajopt.py and reverted (README.md has why); `--baseline` takes another trajopt.py for the two-loop
-side (the GPU call's: commit 8c6681a's, the one before the trial).
+recursion (`trajopt._two_loop_direction` since session 50; 20 dependent dot products, each a GPU kernel of its
+own). The compact form was tried in trajopt.py and reverted (README.md has why); `--baseline` takes another
+trajopt.py for the two-loop side (the GPU call's: commit 8c6681a's, the one before the trial).
 
   PYTHONPATH=. python results/lbfgs_compact_s48/micro.py --out DIR
 
@@ -63,7 +63,8 @@ def memory_of_a_quadratic(rng, dim: int, pairs: int):
 
 def main() -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-  parser.add_argument("--baseline", help="a trajopt.py whose _lbfgs_direction is the two-loop form (default: ours)")
+  parser.add_argument("--baseline",
+                      help="an older trajopt.py whose _lbfgs_direction is the two-loop form (default: ours)")
   parser.add_argument("--iterations", type=int, default=200)
   parser.add_argument("--candidates", type=int, default=10)
   parser.add_argument("--out", required=True)
@@ -73,7 +74,7 @@ def main() -> int:
   grad = rng.normal(size=(args.candidates, 119))
   tile = lambda v: jnp.asarray(np.broadcast_to(v, (args.candidates,) + v.shape), jnp.float32)
   memory = tuple(tile(v) for v in (s, y, rho))
-  two_loop = (load(args.baseline) if args.baseline else trajopt)._lbfgs_direction
+  two_loop = load(args.baseline)._lbfgs_direction if args.baseline else trajopt._two_loop_direction
   forms = {"two-loop": two_loop, "compact": compact_direction}
   out = {"device": benchmarking.device_name(), "iterations": args.iterations, "candidates": args.candidates}
   directions = {}
