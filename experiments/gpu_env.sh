@@ -2,7 +2,8 @@
 # with the wheels in .whl/ (`python -m experiments.gpu_wheels`): installs them, sets the environment (a compilation
 # cache shared by the calls on one warm machine; PTDM_JAX_COMMIT, since the machine's copy has no .git), records
 # the device in $OUT/device.txt, and defines `quiet [N]`: the last N lines of a log without progress bars or
-# MuJoCo's warp notice.
+# MuJoCo's warp notice, and `bench SECONDS FAMILY METHODS NUM OUT [flags]`: one time-boxed benchmark row (2 rounds,
+# no sweep unless the flags say otherwise) into $OUT/OUT.
 set -u -o pipefail
 # Without the wheels nothing below would import (mujoco, ml_collections): stop at once rather than fail row by row.
 compgen -G ".whl/*.whl" > /dev/null ||
@@ -12,3 +13,8 @@ export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/t
 export PTDM_JAX_COMMIT=${PTDM_JAX_COMMIT:-unknown}
 nvidia-smi --query-gpu=name --format=csv,noheader | tee "$OUT/device.txt"
 quiet() { tr '\r' '\n' | grep -v -i warp | grep -v 'plan/s\|s/plan\|^\s*$' | tail -${1:-10}; }
+bench() {  # bench SECONDS FAMILY METHODS NUM OUT [flags]
+  echo "### $(date -u +%T) $2: $3, $4 problems"
+  timeout "$1" python3 -m experiments.benchmark --families "$2" --methods "$3" --num "$4" --attempts 2 \
+    --sweep-problems 0 --sample-counts= --out "$OUT/$5" "${@:6}" 2>&1 | quiet 12
+}

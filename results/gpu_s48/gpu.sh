@@ -15,11 +15,6 @@
 #             compact form on the first 300 held-out Mixed problems
 # The benchmark rewrites its JSON after every row, so a time box that cuts a run keeps the rows it finished.
 source experiments/gpu_env.sh
-bench() {  # bench SECONDS FAMILY METHODS NUM OUT [flags]
-  echo "### $(date -u +%T) $2: $3, $4 problems"
-  timeout "$1" python3 -m experiments.benchmark --families "$2" --methods "$3" --num "$4" --attempts 2 \
-    --sweep-problems 0 --sample-counts= --out "$OUT/$5" "${@:6}" 2>&1 | quiet 12
-}
 case ${1:-} in
   parts)
     echo "### $(date -u +%T) parts"

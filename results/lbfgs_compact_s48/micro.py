@@ -61,6 +61,16 @@ def memory_of_a_quadratic(rng, dim: int, pairs: int):
   return s, y, 1.0 / np.sum(s * y, axis=1)
 
 
+def time_direction(direction, grad, memory, iterations: int) -> tuple[np.ndarray, float]:
+  """The direction of each candidate (vmapped), and the median us an iteration of `iterations` of them chained in
+  one fori_loop (each fed into the next gradient, so they run one after another), after a compiling call."""
+  step = jax.vmap(direction)
+  loop = jax.jit(lambda g: jax.lax.fori_loop(0, iterations, lambda _, g: g + 1e-3 * step(g, *memory), g))
+  g = jnp.asarray(grad, jnp.float32)
+  jax.block_until_ready(loop(g))
+  return np.asarray(step(g, *memory)), round(1e6 * benchmarking.median_seconds(lambda: loop(g), 7) / iterations, 2)
+
+
 def main() -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--baseline",
@@ -79,16 +89,7 @@ def main() -> int:
   out = {"device": benchmarking.device_name(), "iterations": args.iterations, "candidates": args.candidates}
   directions = {}
   for name, direction in forms.items():
-    step = jax.vmap(direction)
-
-    @jax.jit
-    def loop(g, memory=memory, step=step):
-      return jax.lax.fori_loop(0, args.iterations, lambda _, g: g + 1e-3 * step(g, *memory), g)
-
-    g = jnp.asarray(grad, jnp.float32)
-    directions[name] = np.asarray(step(g, *memory))
-    jax.block_until_ready(loop(g))
-    out[name + "_us_per_iteration"] = round(1e6 * benchmarking.median_seconds(lambda: loop(g), 7) / args.iterations, 2)
+    directions[name], out[name + "_us_per_iteration"] = time_direction(direction, grad, memory, args.iterations)
   d = directions
   difference = np.max(np.abs(d["compact"] - d["two-loop"])) / np.max(np.abs(d["two-loop"]))
   out["largest_relative_difference"] = float(difference)

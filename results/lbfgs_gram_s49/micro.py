@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ptdm_jax import benchmarking, trajopt
-from results.lbfgs_compact_s48.micro import memory_of_a_quadratic
+from results.lbfgs_compact_s48.micro import memory_of_a_quadratic, time_direction
 
 
 def kernels(fn, *args) -> int:
@@ -57,19 +57,10 @@ def main() -> int:
   out = {"device": benchmarking.device_name(), "jax": jax.__version__, "iterations": args.iterations,
          "candidates": args.candidates, "seed": 0}
   directions = {}
-  g = jnp.asarray(grad, jnp.float32)
   for name, direction in forms.items():
-    step = jax.vmap(direction)
-
-    @jax.jit
-    def loop(g, memory=memory, step=step):
-      return jax.lax.fori_loop(0, args.iterations, lambda _, g: g + 1e-3 * step(g, *memory), g)
-
-    directions[name] = np.asarray(step(g, *memory))
-    jax.block_until_ready(loop(g))
-    out[name + "_us_per_iteration"] = round(1e6 * benchmarking.median_seconds(lambda: loop(g), 7) / args.iterations, 2)
+    directions[name], out[name + "_us_per_iteration"] = time_direction(direction, grad, memory, args.iterations)
     if args.kernels:
-      out[name + "_kernels"] = kernels(step, g, *memory)
+      out[name + "_kernels"] = kernels(jax.vmap(direction), jnp.asarray(grad, jnp.float32), *memory)
   d = directions
   out["largest_relative_difference"] = float(np.max(np.abs(d["gram"] - d["two-loop"])) / np.max(np.abs(d["two-loop"])))
   out["ratio_two_loop_over_gram"] = round(out["two-loop_us_per_iteration"] / out["gram_us_per_iteration"], 3)
