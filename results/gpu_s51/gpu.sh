@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Session 51's GPU calls (repository root on the GPU machine, carry [".whl"], PTDM_JAX_COMMIT set):
-#   steps  where a PTDM query's time goes (results/query_steps_s51/steps.py: the plan's device programs timed one by
+#   steps  (then steps2) where a PTDM query's time goes (results/query_steps_s51/steps.py: the plan's device programs timed one by
 #          one, and the optimiser's cost split into an evaluation's and a check's), as committed, then with
 #          results/check_skip_s51/check_skip.patch (a check where no candidate converged skips the acceptance test:
 #          the same plans, on every device), then with results/query_steps_s51/assess_vmap.patch (the acceptance test's exact clearances of all candidates at
@@ -12,13 +12,15 @@ steps() { timeout "$1" python3 results/query_steps_s51/steps.py --family mixed -
 apply() { patch -p1 < "$1" || git apply "$1" || exit 1; }
 case ${1:-} in
   steps)
-    echo "### $(date -u +%T) as committed"; steps 200 base
+    echo "### $(date -u +%T) as committed"; steps 220 base
     apply results/check_skip_s51/check_skip.patch
-    echo "### $(date -u +%T) checks skip the test where none converged"; steps 150 skip
+    echo "### $(date -u +%T) checks skip the test where none converged"; steps 200 skip ;;
+  steps2)  # the machine's copy is fresh each call: the skip again, then the GPU-only patches one by one
+    apply results/check_skip_s51/check_skip.patch
     apply results/query_steps_s51/assess_vmap.patch
-    echo "### $(date -u +%T) exact clearances of all candidates at once"; steps 150 assess_vmap
+    echo "### $(date -u +%T) exact clearances of all candidates at once"; steps 200 assess_vmap
     apply results/query_steps_s51/confirm_block.patch
     echo "### $(date -u +%T) and the confirmation in one trip"; steps 150 both --parts steps ;;
-  *) echo "usage: gpu.sh steps"; exit 2 ;;
+  *) echo "usage: gpu.sh steps|steps2"; exit 2 ;;
 esac
 ls -la "$OUT"

@@ -9,10 +9,10 @@ seeds 6.3 ms and the optimiser 29.2 ms when each is timed alone (`../gpu_h200_s5
    the little overlap of host and device that asynchronous dispatch gives, so the wrapped query is a little slower
    than the plain one, which is timed beside it.
 2. `blocks`: the optimiser's cost split into an iteration's and a check's, from the first problem's seeds with
-   1, 2 and all candidates. Convergence is switched off (`converged_fraction=-1`), so that a run is exactly
+   1 and all candidates. Convergence is switched off (`converged_fraction=-1`), so that a run is exactly
    `max_iterations / check_every` blocks, each of `check_every + 1` evaluations and one check (multipliers, the
    goal projection, the acceptance test without the exact clearances, which only converged candidates get); runs of
-   240 iterations with `check_every` 20, 40, 60 and 120 give by least squares ms = evaluations * e + checks * c.
+   240 iterations with `check_every` 20, 40 and 120 give by least squares ms = evaluations * e + checks * c.
 
 Medians over problems of the median of `--repeats` calls, after one untimed call. Writes steps_<device>.json.
 """
@@ -36,7 +36,7 @@ from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
 
 BLOCK_ITERATIONS = 240
-BLOCK_LENGTHS = (20, 40, 60, 120)
+BLOCK_LENGTHS = (20, 40, 120)
 
 
 class StepClock:
@@ -115,7 +115,7 @@ def blocks(method_name: str, family: str, problem, capacity, repeats: int) -> di
   params, candidates = jax.block_until_ready(method._seed(method.model, batch, method.key, np.int32(0)))
   total = candidates.active.shape[-1]
   out = {}
-  for count in sorted({1, 2, total}):
+  for count in sorted({1, total}):
     take = lambda tree: jax.tree.map(lambda a: a[:, :count], tree)
     rows = []
     for length in BLOCK_LENGTHS:
