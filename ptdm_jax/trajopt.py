@@ -541,8 +541,12 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       projected = jax.vmap(project)(search.x, candidates)
       # Keep a projection only where it lands finite (a degenerate Jacobian leaves the point as it was).
       search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
-      # Only a converged candidate's feasibility can stop the loop: the others' clearances wait for the end.
-      assessment = assess_all(unravel_all(search.x), candidates, problem, config, measure=converged)
+      # Only a converged candidate's feasibility can stop the loop, and only a converged candidate's assessment is
+      # read after it (`complete` measures the others at the end): a check where none converged skips the test.
+      assessment = jax.lax.cond(
+          jnp.any(converged),
+          lambda: assess_all(unravel_all(search.x), candidates, problem, config, measure=converged),
+          lambda: unassessed(converged.shape, search.x.dtype))
       return _Progress(restart(search), multiplier, penalty, state.iteration + block_length, assessment,
                        converged, cost)
 
@@ -553,12 +557,16 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     return ((state.iteration < limit) & ~jnp.any(state.assessment.feasible & state.converged)
             & jnp.any(candidates.active))
 
+  def unassessed(shape, dtype):
+    """The assessment of candidates not tested (nothing feasible)."""
+    far = jnp.full(shape, jnp.inf, dtype)
+    return Assessment(jnp.zeros(shape, bool), far, far, -far, -far, far, far)
+
   def start(search, multiplier, penalty):
-    """A loop state at iteration 0. The loop reads an assessment only after a block; until then, a placeholder
-    (nothing feasible)."""
+    """A loop state at iteration 0. The loop reads an assessment only after a block; until then, a placeholder."""
     far = jnp.full(search.value.shape, jnp.inf, search.x.dtype)
-    unassessed = Assessment(jnp.zeros(far.shape, bool), far, far, -far, -far, far, far)
-    return _Progress(search, multiplier, penalty, jnp.asarray(0), unassessed, jnp.zeros(far.shape, bool), far)
+    return _Progress(search, multiplier, penalty, jnp.asarray(0), unassessed(far.shape, far.dtype),
+                     jnp.zeros(far.shape, bool), far)
 
   def polish(progress, candidates, assessment, best):
     """(x, assessment, iterations) of every candidate after candidate `best` alone has run on (see

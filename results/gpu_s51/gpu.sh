@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Session 51's GPU calls (repository root on the GPU machine, carry [".whl"], PTDM_JAX_COMMIT set):
 #   steps  (then steps2) where a PTDM query's time goes (results/query_steps_s51/steps.py: the plan's device programs timed one by
-#          one, and the optimiser's cost split into an evaluation's and a check's), as committed, then with
+#          one, and the optimiser's cost split into an evaluation's and a check's), without and with (as committed)
 #          results/check_skip_s51/check_skip.patch (a check where no candidate converged skips the acceptance test:
-#          the same plans, on every device), then with results/query_steps_s51/assess_vmap.patch (the acceptance test's exact clearances of all candidates at
+#          the same plans, on every device); steps2: with results/query_steps_s51/assess_vmap.patch (the acceptance test's exact clearances of all candidates at
 #          once, not one loop trip each), then with results/query_steps_s51/confirm_block.patch on top (the confirmation's states in one trip
 #          instead of blocks of 256); both patches act on GPUs only. It patches the machine's copy of the package.
 source experiments/gpu_env.sh
@@ -12,11 +12,11 @@ steps() { timeout "$1" python3 results/query_steps_s51/steps.py --family mixed -
 apply() { patch -p1 < "$1" || git apply "$1" || exit 1; }
 case ${1:-} in
   steps)
-    echo "### $(date -u +%T) as committed"; steps 220 base
+    patch -R -p1 < results/check_skip_s51/check_skip.patch || exit 1
+    echo "### $(date -u +%T) without the skip"; steps 220 base
     apply results/check_skip_s51/check_skip.patch
-    echo "### $(date -u +%T) checks skip the test where none converged"; steps 200 skip ;;
-  steps2)  # the machine's copy is fresh each call: the skip again, then the GPU-only patches one by one
-    apply results/check_skip_s51/check_skip.patch
+    echo "### $(date -u +%T) as committed: checks skip the test where none converged"; steps 200 skip ;;
+  steps2)  # the machine's copy is fresh each call: the GPU-only patches one by one on the committed code
     apply results/query_steps_s51/assess_vmap.patch
     echo "### $(date -u +%T) exact clearances of all candidates at once"; steps 200 assess_vmap
     apply results/query_steps_s51/confirm_block.patch
