@@ -13,6 +13,9 @@ seeds 6.3 ms and the optimiser 29.2 ms when each is timed alone (`../gpu_h200_s5
    `max_iterations / check_every` blocks, each of `check_every + 1` evaluations and one check (multipliers, the
    goal projection, the acceptance test without the exact clearances, which only converged candidates get); runs of
    240 iterations with `check_every` 20, 40 and 120 give by least squares ms = evaluations * e + checks * c.
+3. `programs` (devices with kernels to trace): one plan of the first problem under the profiler, its device
+   kernels grouped by the XLA program (module) they belong to, in order: each program run's span, busy time and
+   kernels, and the device's idle time before it (the host's work, transfers and launches between programs).
 
 Medians over problems of the median of `--repeats` calls, after one untimed call. Writes steps_<device>.json.
 """
@@ -24,6 +27,7 @@ import collections
 import dataclasses
 import os
 import sys
+import tempfile
 import time
 
 import jax
@@ -134,13 +138,40 @@ def blocks(method_name: str, family: str, problem, capacity, repeats: int) -> di
   return out
 
 
+def programs(method_name: str, family: str, problem, capacity, trace_dir: str) -> dict:
+  from results.optimizer_trace_s28.trace_optimize import trace_events
+  planner = planner_lib.Planner(method_name, family=family, min_capacity=capacity)
+  plan = lambda: planner.plan([problem.scene], [problem.start], [problem.goal])[0]
+  plan(), plan()  # compiles
+  with jax.profiler.trace(trace_dir):
+    traced = plan()
+  device = sorted(trace_events(trace_dir)[0], key=lambda e: e["ts"])
+  runs = []
+  for e in device:  # consecutive kernels of one module: one run of that program
+    module = e.get("args", {}).get("hlo_module", e["name"])
+    if runs and runs[-1]["module"] == module:
+      run = runs[-1]
+      run["end"], run["busy_us"], run["kernels"] = max(run["end"], e["ts"] + e["dur"]), run["busy_us"] + e["dur"], \
+          run["kernels"] + 1
+    else:
+      runs.append({"module": module, "start": e["ts"], "end": e["ts"] + e["dur"], "busy_us": e["dur"], "kernels": 1,
+                   "idle_before_us": (e["ts"] - runs[-1]["end"]) if runs else 0.0})
+  origin = runs[0]["start"] if runs else 0.0
+  rows = [{"module": r["module"][:80], "at_ms": round(1e-3 * (r["start"] - origin), 3),
+           "span_us": round(r["end"] - r["start"], 1), "busy_us": round(r["busy_us"], 1), "kernels": r["kernels"],
+           "idle_before_us": round(r["idle_before_us"], 1)} for r in runs]
+  for r in rows:
+    print(method_name, "program", r, file=sys.stderr)
+  return {"traced_plan_ms": traced.plan_time_ms, "runs": rows}
+
+
 def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
   parser.add_argument("--family", default="mixed")
   parser.add_argument("--num", type=int, default=10)
   parser.add_argument("--methods", default="ptdm")
   parser.add_argument("--repeats", type=int, default=3)
-  parser.add_argument("--parts", default="steps,blocks", help="comma-separated: steps, blocks")
+  parser.add_argument("--parts", default="steps,blocks,programs", help="comma-separated: steps, blocks, programs")
   parser.add_argument("--out", default=os.path.dirname(os.path.abspath(__file__)))
   args = parser.parse_args(argv)
   problems = heldout.heldout_problems(args.family, args.num)
@@ -155,6 +186,10 @@ def main(argv=None) -> int:
     if "steps" in parts:
       result["methods"][m]["steps"] = steps(m, args.family, problems, capacity, args.repeats)
     print("wrote", benchmarking.write_result("steps", result, args.out), file=sys.stderr)
+    if "programs" in parts and jax.default_backend() != "cpu":  # last: a failure here keeps the rest written
+      trace_dir = os.path.join(tempfile.gettempdir(), f"steps_trace_{m}")
+      result["methods"][m]["programs"] = programs(m, args.family, problems[0], capacity, trace_dir)
+      print("wrote", benchmarking.write_result("steps", result, args.out), file=sys.stderr)
   return 0
 
 
