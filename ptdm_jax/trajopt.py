@@ -52,6 +52,9 @@ class TrajOptConfig:
   polish_iterations: int = 0
   polish_fraction: float = 1e-3
   lbfgs_memory: int = 10
+  # The optimiser's variables divided by these (the 9 channels' interior control points, arc_end, log_duration):
+  # L-BFGS scales its steps by one number, and the cost's curvature differs by ~100x between channels. () none.
+  variable_scale: tuple[float, ...] = ()
   armijo: float = 1e-4  # sufficient-decrease fraction of the line search
   # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
   # joint limits 500); dynamic-limit penalties act on dimensionless ratios.
@@ -481,7 +484,9 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
   With `config.survivors`, the candidates screened out keep their variables and assessment of the screen.
   """
   num_candidates = candidates.goal_yaw.shape[0]
-  _, unravel = jax.flatten_util.ravel_pytree(jax.tree.map(lambda a: a[0], params))
+  _, unravel_unscaled = jax.flatten_util.ravel_pytree(jax.tree.map(lambda a: a[0], params))
+  scale = variable_scale(params, config)
+  unravel = lambda x: unravel_unscaled(x * scale)
   unravel_all = jax.vmap(unravel)
 
   def value_and_grad(x, multiplier, penalty, candidate):
@@ -491,7 +496,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     # them serially (24-32 us an iteration on an H200, session 49's dump).
     if jax.default_backend() == "gpu":
       grad = jax.lax.optimization_barrier(grad)
-    return value, jax.flatten_util.ravel_pytree(grad)[0]
+    return value, jax.flatten_util.ravel_pytree(grad)[0] * scale
 
   value_and_grad_all = jax.vmap(value_and_grad)
   step_all = jax.vmap(_search_step, (0, 0, 0, None))
@@ -602,7 +607,7 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     rest = assess_all(unravel_all(progress.search.x), candidates, problem, config, measure=~progress.converged)
     return jax.tree.map(lambda done, now: jnp.where(progress.converged, done, now), progress.assessment, rest)
 
-  x = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(params)
+  x = jax.vmap(lambda p: jax.flatten_util.ravel_pytree(p)[0])(params) / scale
   memory = jnp.zeros((num_candidates, config.lbfgs_memory, x.shape[1]), x.dtype)
   zeros = jnp.zeros_like(x)
   search = restart(_Search(x, jnp.zeros(num_candidates, x.dtype), zeros, zeros, jnp.zeros(num_candidates, x.dtype),
@@ -636,6 +641,15 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
         lambda: (x, assessment, jnp.asarray(0)))
     iterations, best = iterations + polished, _best(assessment, candidates.active)
   return Result(unravel_all(x), assessment, best, jnp.any(assessment.feasible), iterations)
+
+
+def variable_scale(params: Params, config: TrajOptConfig) -> jax.Array:
+  """(D,) the flattened variables' `config.variable_scale` (ones without one)."""
+  rows = params.interior.shape[-2]
+  if not config.variable_scale:
+    return jnp.ones(rows * 9 + 2, params.interior.dtype)
+  channels, ends = jnp.asarray(config.variable_scale[:9]), jnp.asarray(config.variable_scale[9:])
+  return jnp.concatenate([jnp.tile(channels, rows), ends]).astype(params.interior.dtype)
 
 
 def latest_passing(points: jax.Array, count: jax.Array, last: jax.Array, checked: Any, measure: Callable,

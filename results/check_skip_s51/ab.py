@@ -3,7 +3,11 @@ VM's speed drifts between processes), the order alternating: a learned method on
 the planner's verdict. The other revision's `ptdm_jax/trajopt.py` is loaded as a module of its own and swapped in
 for the planner's optimiser call before each of its plans; everything else is the working tree's.
 
-  PYTHONPATH=. python results/check_skip_s51/ab.py --base HEAD --num 50 --out DIR
+  PYTHONPATH=. python results/check_skip_s51/ab.py --base HEAD --num 50 --out DIR [--set NAME=VALUE ...]
+
+`--set` replaces a field of the method's optimiser settings (a Python literal), for both sides: a field the other
+revision lacks is ignored there. `--base settings` compares the working tree with its own settings against the
+same with `--set` (any method, the classical planner included).
 
 Prints each side's solved count, median T.P. and iterations, the paired ratio of T.P. (working tree over base),
 and how many plans differ; writes DIR/ab_<family>_<num>.json with every (success, T.P. ms, iterations, duration).
@@ -12,6 +16,8 @@ and how many plans differ; writes DIR/ab_<family>_<num>.json with every (success
 from __future__ import annotations
 
 import argparse
+import ast
+import dataclasses
 import importlib.util
 import json
 import os
@@ -24,7 +30,7 @@ import numpy as np
 from tqdm import tqdm
 
 from envgen import heldout
-from ptdm_jax import benchmarking
+from ptdm_jax import benchmarking, classical
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
 
@@ -41,33 +47,57 @@ def module_at(revision: str, path: str, name: str):
   return module
 
 
+def sides(args, settings: dict, capacity) -> dict:
+  """{"base": plan, "tree": plan}, each planning one problem. `--base settings`: two planners of the working tree,
+  with the method's own optimiser settings and with `settings`; else one planner with `settings` whose optimiser
+  call is swapped for the other revision's before each of its plans."""
+  if args.method == "classical":
+    own = classical.ClassicalConfig()
+    make = lambda config: planner_lib.Planner(planner_lib.ClassicalMethod(dataclasses.replace(own, trajopt=config)),
+                                              min_capacity=capacity)
+    own_config = own.trajopt
+  else:
+    make = lambda config: planner_lib.Planner(args.method, family=args.family, min_capacity=capacity,
+                                              trajopt_config=config)
+    own_config = planner_lib.LEARNED_TRAJOPT
+  one = lambda planner: (lambda p: planner.plan([p.scene], [p.start], [p.goal])[0])
+  tree = make(dataclasses.replace(own_config, **settings))
+  if args.base == "settings":
+    return {"base": one(make(own_config)), "tree": one(tree)}
+  if args.method == "classical":
+    raise SystemExit("--method classical needs --base settings (its optimiser call is not the planner's to swap)")
+  other = module_at(args.base, "ptdm_jax/trajopt.py", "trajopt_base")
+  optimisers = {"base": jax.jit(planner_lib.vmap_unless_single(other.optimize, (0, 0, 0, None)), static_argnums=3),
+                "tree": planner_lib._optimize_candidates}
+
+  def swapped(side):
+    def plan(p):
+      planner_lib._optimize_candidates = optimisers[side]
+      return one(tree)(p)
+    return plan
+  return {side: swapped(side) for side in optimisers}
+
+
 def main(argv=None) -> int:
   parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-  parser.add_argument("--base", default="HEAD", help="git revision of the other optimiser")
+  parser.add_argument("--base", default="HEAD", help="git revision of the other optimiser, or 'settings'")
   parser.add_argument("--family", default="mixed")
   parser.add_argument("--method", default="ptdm")
   parser.add_argument("--num", type=int, default=50)
   parser.add_argument("--out", default=os.path.dirname(os.path.abspath(__file__)))
+  parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
   args = parser.parse_args(argv)
-  base = module_at(args.base, "ptdm_jax/trajopt.py", "trajopt_base")
-  optimisers = {"base": jax.jit(planner_lib.vmap_unless_single(base.optimize, (0, 0, 0, None)), static_argnums=3),
-                "tree": planner_lib._optimize_candidates}
   problems = heldout.heldout_problems(args.family, args.num)
   capacity = scene_lib.common_capacity([p.scene for p in problems])
-  planner = planner_lib.Planner(args.method, family=args.family, min_capacity=capacity)
-
-  def plan(side, p):
-    planner_lib._optimize_candidates = optimisers[side]
-    return planner.plan([p.scene], [p.start], [p.goal])[0]
-
-  for side in optimisers:  # compiles
-    plan(side, problems[0])
-  rows = {side: [] for side in optimisers}
+  settings = {k: ast.literal_eval(v) for k, v in (item.split("=", 1) for item in args.set)}
+  plans = sides(args, settings, capacity)
+  for plan in plans.values():  # compiles
+    plan(problems[0])
+  rows = {side: [] for side in plans}
   for i, p in enumerate(tqdm(problems, unit="problem", file=sys.stderr)):
-    for side in (list(optimisers) if i % 2 == 0 else list(optimisers)[::-1]):
-      o = plan(side, p)
+    for side in (list(plans) if i % 2 == 0 else list(plans)[::-1]):
+      o = plans[side](p)
       rows[side].append((bool(o.success), o.plan_time_ms, o.info["iterations"], o.duration_s))
-  planner_lib._optimize_candidates = optimisers["tree"]
   summary = {}
   for side, r in rows.items():
     ok, ms, its = (np.array([row[k] for row in r], float) for k in range(3))
@@ -77,10 +107,16 @@ def main(argv=None) -> int:
   same = sum(t[0] == b[0] and t[2] == b[2] and t[3] == b[3] for t, b in zip(rows["tree"], rows["base"]))
   summary["paired_tp_ratio_median"], summary["paired_tp_ratio_mean"] = float(np.median(ratio)), float(ratio.mean())
   summary["same_plans"] = same
+  both = [(t[3], b[3]) for t, b in zip(rows["tree"], rows["base"]) if t[0] and b[0]]
+  durations = np.array(both, float).reshape(-1, 2)
+  summary["duration_ratio_both_solved"] = {"median": float(np.median(durations[:, 0] / durations[:, 1])),
+                                           "mean": float(np.mean(durations[:, 0] / durations[:, 1])),
+                                           "problems": len(both)}
   print(json.dumps(summary, indent=1), file=sys.stderr)
-  result = {"base": args.base, "family": args.family, "method": args.method, "num": args.num,
+  result = {"base": args.base, "family": args.family, "method": args.method, "num": args.num, "settings": settings,
             "seed": heldout.HELDOUT_SEED, "summary": summary, "rows": rows}
-  print("wrote", benchmarking.write_result(f"ab_{args.family}_{args.num}", result, args.out), file=sys.stderr)
+  name = f"ab_{args.family}_{args.num}" + "".join(f"_{k}" for k in settings)
+  print("wrote", benchmarking.write_result(name, result, args.out), file=sys.stderr)
   return 0
 
 
