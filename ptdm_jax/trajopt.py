@@ -52,9 +52,12 @@ class TrajOptConfig:
   polish_iterations: int = 0
   polish_fraction: float = 1e-3
   lbfgs_memory: int = 10
-  # The optimiser's variables divided by these (the 9 channels' interior control points, arc_end, log_duration):
-  # L-BFGS scales its steps by one number, and the cost's curvature differs by ~100x between channels. () none.
-  variable_scale: tuple[float, ...] = ()
+  # The optimiser's variables divided by these (the 9 channels' interior control points, arc_end, log_duration;
+  # () none): L-BFGS scales its steps by one number, and the cost's curvature differs ~10-3000x between channels.
+  # The square roots of the factors that equalise it (its Hessian's diagonal at PTDM's seeds, median of 10 Mixed
+  # problems): the full factors made PTDM's plans 3.6 % longer, these 1.3 % shorter in 7 % fewer iterations, the
+  # classical planner's 0.4 % shorter (results/variable_scale_s51).
+  variable_scale: tuple[float, ...] = (1.05, 0.96, 2.8, 2.7, 3.9, 3.4, 5.4, 4.4, 7.6, 1.4, 0.87)
   armijo: float = 1e-4  # sufficient-decrease fraction of the line search
   # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
   # joint limits 500); dynamic-limit penalties act on dimensionless ratios.
@@ -645,11 +648,14 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
 
 def variable_scale(params: Params, config: TrajOptConfig) -> jax.Array:
   """(D,) the flattened variables' `config.variable_scale` (ones without one)."""
-  rows = params.interior.shape[-2]
+  rows, channels = params.interior.shape[-2:]
   if not config.variable_scale:
-    return jnp.ones(rows * 9 + 2, params.interior.dtype)
-  channels, ends = jnp.asarray(config.variable_scale[:9]), jnp.asarray(config.variable_scale[9:])
-  return jnp.concatenate([jnp.tile(channels, rows), ends]).astype(params.interior.dtype)
+    return jnp.ones(rows * channels + 2, params.interior.dtype)
+  if len(config.variable_scale) != channels + 2 or min(config.variable_scale) <= 0:
+    raise ValueError(f"variable_scale: expected {channels + 2} positive factors (the {channels} channels, arc_end, "
+                     f"log_duration), got {config.variable_scale}")
+  per_channel, ends = jnp.asarray(config.variable_scale[:channels]), jnp.asarray(config.variable_scale[channels:])
+  return jnp.concatenate([jnp.tile(per_channel, rows), ends]).astype(params.interior.dtype)
 
 
 def latest_passing(points: jax.Array, count: jax.Array, last: jax.Array, checked: Any, measure: Callable,

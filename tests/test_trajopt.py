@@ -140,6 +140,25 @@ def test_polishing_shortens_the_accepted_plan():
   _check_independently(scene, trajopt.best_trajectory(polished, candidate, problem))
 
 
+def test_variable_scaling_changes_the_steps_not_the_optimum():
+  # The wavy straight drive with the variables unscaled and scaled per channel (the default): both reach the
+  # trapezoidal optimum; a scaling of the wrong length is refused.
+  scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
+  optimize = jax.jit(trajopt.optimize, static_argnums=3)
+  durations = []
+  for scale in ((), CONFIG.trajopt.variable_scale):
+    config = dataclasses.replace(CONFIG.trajopt, variable_scale=scale)
+    wavy = _seed(lambda x: 0.6 * np.sin(np.pi * (x + 2.5) / 2.5), problem, config)
+    params, candidate = jax.tree.map(lambda a: a[None], wavy)
+    result = optimize(problem, params, candidate, config)
+    assert bool(result.success)
+    durations.append(float(result.assessment.duration[0]))
+    _check_independently(scene, trajopt.best_trajectory(result, candidate, problem))
+  assert max(durations) <= 1.10 * STRAIGHT_OPTIMUM, durations
+  with pytest.raises(ValueError, match="variable_scale: expected 11 positive factors"):
+    optimize(problem, params, candidate, dataclasses.replace(CONFIG.trajopt, variable_scale=(1.0, 2.0)))
+
+
 @pytest.mark.parametrize("pattern, count, expected", [
     ("FTTFF", 5, 2),   # the last two fail: the latest that passes before them
     ("TFFFT", 5, 4),   # the last passes: kept, nothing measured

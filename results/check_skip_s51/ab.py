@@ -48,7 +48,7 @@ def module_at(revision: str, path: str, name: str):
 
 
 def sides(args, settings: dict, capacity) -> dict:
-  """{"base": plan, "tree": plan}, each planning one problem. `--base settings`: two planners of the working tree,
+  """{"base": plan, "tree": plan}, each planning one problem (`compile_all`: compiling all its later work first). `--base settings`: two planners of the working tree,
   with the method's own optimiser settings and with `settings`; else one planner with `settings` whose optimiser
   call is swapped for the other revision's before each of its plans."""
   if args.method == "classical":
@@ -60,7 +60,13 @@ def sides(args, settings: dict, capacity) -> dict:
     make = lambda config: planner_lib.Planner(args.method, family=args.family, min_capacity=capacity,
                                               trajopt_config=config)
     own_config = planner_lib.LEARNED_TRAJOPT
-  one = lambda planner: (lambda p: planner.plan([p.scene], [p.start], [p.goal])[0])
+
+  def one(planner):
+    def plan(p, compile_all=False):
+      if compile_all:  # every later stage and round too, as the benchmark does: no timed plan compiles
+        planner.compile_later_work([p.scene], [p.start], [p.goal])
+      return planner.plan([p.scene], [p.start], [p.goal])[0]
+    return plan
   tree = make(dataclasses.replace(own_config, **settings))
   if args.base == "settings":
     return {"base": one(make(own_config)), "tree": one(tree)}
@@ -71,9 +77,9 @@ def sides(args, settings: dict, capacity) -> dict:
                 "tree": planner_lib._optimize_candidates}
 
   def swapped(side):
-    def plan(p):
+    def plan(p, compile_all=False):
       planner_lib._optimize_candidates = optimisers[side]
-      return one(tree)(p)
+      return one(tree)(p, compile_all)
     return plan
   return {side: swapped(side) for side in optimisers}
 
@@ -91,8 +97,8 @@ def main(argv=None) -> int:
   capacity = scene_lib.common_capacity([p.scene for p in problems])
   settings = {k: ast.literal_eval(v) for k, v in (item.split("=", 1) for item in args.set)}
   plans = sides(args, settings, capacity)
-  for plan in plans.values():  # compiles
-    plan(problems[0])
+  for plan in plans.values():
+    plan(problems[0], compile_all=True)
   rows = {side: [] for side in plans}
   for i, p in enumerate(tqdm(problems, unit="problem", file=sys.stderr)):
     for side in (list(plans) if i % 2 == 0 else list(plans)[::-1]):
