@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Session 51's GPU calls (repository root on the GPU machine, carry [".whl"], PTDM_JAX_COMMIT set):
+#   rows   PTDM (2 rounds) and the classical planner on the first 1,000 held-out Mixed problems, as committed
 #   steps  (then steps2) where a PTDM query's time goes (results/query_steps_s51/steps.py: the plan's device programs timed one by
 #          one, and the optimiser's cost split into an evaluation's and a check's), without and with (as committed)
 #          results/check_skip_s51/check_skip.patch (a check where no candidate converged skips the acceptance test:
@@ -21,6 +22,9 @@ case ${1:-} in
     echo "### $(date -u +%T) exact clearances of all candidates at once"; steps 200 assess_vmap
     apply results/query_steps_s51/confirm_block.patch
     echo "### $(date -u +%T) and the confirmation in one trip"; steps 150 both --parts steps ;;
-  *) echo "usage: gpu.sh steps|steps2"; exit 2 ;;
+  rows)  # the committed code (the variables scaled per channel) on the first 1,000 held-out Mixed problems
+    bench 255 mixed ptdm 1000 mixed_ptdm
+    bench 255 mixed classical 1000 mixed_classical ;;
+  *) echo "usage: gpu.sh steps|steps2|rows"; exit 2 ;;
 esac
 ls -la "$OUT"
