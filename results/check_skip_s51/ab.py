@@ -48,9 +48,10 @@ def module_at(revision: str, path: str, name: str):
 
 
 def sides(args, settings: dict, capacity) -> dict:
-  """{"base": plan, "tree": plan}, each planning one problem (`compile_all`: compiling all its later work first). `--base settings`: two planners of the working tree,
-  with the method's own optimiser settings and with `settings`; else one planner with `settings` whose optimiser
-  call is swapped for the other revision's before each of its plans."""
+  """{"base": plan, "tree": plan}, each planning one problem (`compile_all`: all its later work compiled first).
+  `--base settings`: two planners of the working tree, with the method's own optimiser settings and with
+  `settings`; else one planner with `settings` whose optimiser call is swapped for the other revision's before
+  each of its plans."""
   if args.method == "classical":
     own = classical.ClassicalConfig()
     make = lambda config: planner_lib.Planner(planner_lib.ClassicalMethod(dataclasses.replace(own, trajopt=config)),

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Session 51's GPU calls (repository root on the GPU machine, carry [".whl"], PTDM_JAX_COMMIT set):
-#   rows   PTDM (2 rounds) and the classical planner on the first 1,000 held-out Mixed problems, as committed
-#   steps  (then steps2) where a PTDM query's time goes (results/query_steps_s51/steps.py: the plan's device programs timed one by
-#          one, and the optimiser's cost split into an evaluation's and a check's), without and with (as committed)
-#          results/check_skip_s51/check_skip.patch (a check where no candidate converged skips the acceptance test:
-#          the same plans, on every device); steps2: with results/query_steps_s51/assess_vmap.patch (the acceptance test's exact clearances of all candidates at
-#          once, not one loop trip each), then with results/query_steps_s51/confirm_block.patch on top (the confirmation's states in one trip
-#          instead of blocks of 256); both patches act on GPUs only. It patches the machine's copy of the package.
+#   rows    PTDM (2 rounds) and the classical planner on the first 1,000 held-out Mixed problems, as committed
+#   steps   where a PTDM query's time goes (results/query_steps_s51/steps.py: the plan's device programs timed one
+#           by one, the optimiser's cost split into an evaluation's and a check's, a traced plan by XLA program),
+#           without and with (as committed) results/check_skip_s51/check_skip.patch (a check where no candidate
+#           converged skips the acceptance test: the same plans, on every device)
+#   steps2  the same with results/query_steps_s51/assess_vmap.patch (the acceptance test's exact clearances of all
+#           candidates at once, not one loop trip each), then with confirm_block.patch on top (the confirmation's
+#           states in one trip instead of blocks of 256); both act on GPUs only. It patches the machine's copy.
 source experiments/gpu_env.sh
 steps() { timeout "$1" python3 results/query_steps_s51/steps.py --family mixed --num 10 --repeats 3 \
   --out "$OUT/$2" "${@:3}" 2>&1 | quiet 12; }

@@ -20,7 +20,8 @@ from ptdm_jax import trajopt
 
 family, num = sys.argv[1], int(sys.argv[2])
 problems = heldout.heldout_problems(family, num)
-planner = planner_lib.Planner("ptdm", family=family, min_capacity=scene_lib.common_capacity([p.scene for p in problems]))
+capacity = scene_lib.common_capacity([p.scene for p in problems])
+planner = planner_lib.Planner("ptdm", family=family, min_capacity=capacity)
 method, config = planner.method, planner.method.config
 
 
