@@ -91,6 +91,7 @@ def vmap_unless_single(f: Callable, in_axes: tuple) -> Callable:
     raise ValueError(f"in_axes: expected 0 or None each, got {in_axes}")
   batched = jax.vmap(f, in_axes)
 
+  @functools.wraps(f)  # its name, not "call", names the compiled program (in traces and dumps)
   def call(*args):
     mapped = jax.tree.leaves([a for a, axis in zip(args, in_axes) if axis is not None])
     if any(x.ndim == 0 or x.shape[0] != 1 for x in mapped):

@@ -53,10 +53,11 @@ class TrajOptConfig:
   polish_fraction: float = 1e-3
   lbfgs_memory: int = 10
   # The optimiser's variables divided by these (the 9 channels' interior control points, arc_end, log_duration;
-  # () none): L-BFGS scales its steps by one number, and the cost's curvature differs ~10-3000x between channels.
-  # The square roots of the factors that equalise it (its Hessian's diagonal at PTDM's seeds, median of 10 Mixed
-  # problems): the full factors made PTDM's plans 3.6 % longer, these 1.3 % shorter in 7 % fewer iterations, the
-  # classical planner's 0.4 % shorter (results/variable_scale_s51).
+  # () none): L-BFGS scales its steps by one number, and the cost's curvature (its Hessian's diagonal at PTDM's
+  # seeds) is ~50-3400x larger along the base's channels than along the joints'. These are the square roots of the
+  # factors that would equalise it (medians over the 100 seeds of 10 Mixed problems): the full factors made PTDM's
+  # plans 3.6 % longer on 40 Mixed problems, these 1.3 % shorter on 150 in 7 % fewer iterations, the classical
+  # planner's 0.4 % shorter (results/variable_scale_s51).
   variable_scale: tuple[float, ...] = (1.05, 0.96, 2.8, 2.7, 3.9, 3.4, 5.4, 4.4, 7.6, 1.4, 0.87)
   armijo: float = 1e-4  # sufficient-decrease fraction of the line search
   # Cost weights (reference: time 50, velocity coupling 300, accelerations 3000, collisions 5e5,
@@ -525,9 +526,11 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
     return x
 
   def run(state: _Progress, candidates: Candidate, limit, block_length: int,
-          converged_fraction: float = config.converged_fraction) -> _Progress:
+          converged_fraction: float = config.converged_fraction, assess_always: bool = False) -> _Progress:
     """Blocks of `block_length` iterations, each ending in a check, until some feasible candidate has converged
-    (its cost fell by less than `converged_fraction` over the block) or `limit` iterations have run."""
+    (its cost fell by less than `converged_fraction` over the block) or `limit` iterations have run. A check tests
+    the candidates only where one converged, unless `assess_always` (the screen, whose assessment the candidates
+    screened out keep)."""
     def body(state):
       search, multiplier, penalty = state.search, state.multiplier, state.penalty
 
@@ -551,10 +554,9 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
       search = search._replace(x=jnp.where(jnp.all(jnp.isfinite(projected), -1, keepdims=True), projected, search.x))
       # Only a converged candidate's feasibility can stop the loop, and only a converged candidate's assessment is
       # read after it (`complete` measures the others at the end): a check where none converged skips the test.
-      assessment = jax.lax.cond(
-          jnp.any(converged),
-          lambda: assess_all(unravel_all(search.x), candidates, problem, config, measure=converged),
-          lambda: unassessed(converged.shape, search.x.dtype))
+      test = lambda: assess_all(unravel_all(search.x), candidates, problem, config, measure=converged)
+      assessment = (test() if assess_always else
+                    jax.lax.cond(jnp.any(converged), test, lambda: unassessed(converged.shape, search.x.dtype)))
       return _Progress(restart(search), multiplier, penalty, state.iteration + block_length, assessment,
                        converged, cost)
 
@@ -617,7 +619,8 @@ def optimize(problem: PlanningProblem, params: Params, candidates: Candidate,
                            memory, memory, memory[..., 0]))
   state = start(search, jnp.zeros((num_candidates, 2)), jnp.full((num_candidates,), config.penalty_init))
   if 0 < config.survivors < num_candidates:
-    screened = run(state, candidates, config.screen_iterations, config.screen_iterations)  # one block
+    screened = run(state, candidates, config.screen_iterations, config.screen_iterations,  # one block
+                   assess_always=True)
     # By cost, feasible or not: a long feasible candidate may lose to a short one about to become feasible, and
     # remains the answer if no survivor passes.
     keep = jnp.argsort(screened.cost)[:config.survivors]

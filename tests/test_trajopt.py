@@ -145,7 +145,7 @@ def test_variable_scaling_changes_the_steps_not_the_optimum():
   # trapezoidal optimum; a scaling of the wrong length is refused.
   scene, problem = _problem([], [-2.5, 0.0, 0.0] + Q0, [2.5, 0.0, 0.0] + Q0)
   optimize = jax.jit(trajopt.optimize, static_argnums=3)
-  durations = []
+  durations, variables = [], []
   for scale in ((), CONFIG.trajopt.variable_scale):
     config = dataclasses.replace(CONFIG.trajopt, variable_scale=scale)
     wavy = _seed(lambda x: 0.6 * np.sin(np.pi * (x + 2.5) / 2.5), problem, config)
@@ -153,8 +153,10 @@ def test_variable_scaling_changes_the_steps_not_the_optimum():
     result = optimize(problem, params, candidate, config)
     assert bool(result.success)
     durations.append(float(result.assessment.duration[0]))
+    variables.append(np.asarray(result.params.interior))
     _check_independently(scene, trajopt.best_trajectory(result, candidate, problem))
   assert max(durations) <= 1.10 * STRAIGHT_OPTIMUM, durations
+  assert not np.allclose(*variables, atol=1e-4)  # other steps, another point near the same optimum
   with pytest.raises(ValueError, match="variable_scale: expected 11 positive factors"):
     optimize(problem, params, candidate, dataclasses.replace(CONFIG.trajopt, variable_scale=(1.0, 2.0)))
 

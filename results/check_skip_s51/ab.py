@@ -10,7 +10,8 @@ revision lacks is ignored there. `--base settings` compares the working tree wit
 same with `--set` (any method, the classical planner included).
 
 Prints each side's solved count, median T.P. and iterations, the paired ratio of T.P. (working tree over base),
-and how many plans differ; writes DIR/ab_<family>_<num>.json with every (success, T.P. ms, iterations, duration).
+and how many plans differ; writes DIR/ab_<method>_<family>_<num>[_<settings>].json with every (success, T.P. ms,
+iterations, duration).
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ def sides(args, settings: dict, capacity) -> dict:
 
   def one(planner):
     def plan(p, compile_all=False):
-      if compile_all:  # every later stage and round too, as the benchmark does: no timed plan compiles
+      if compile_all:  # every later stage and round and the confirmation, as the benchmark does
+        planner.compile_confirmation([p.scene])
         planner.compile_later_work([p.scene], [p.start], [p.goal])
       return planner.plan([p.scene], [p.start], [p.goal])[0]
     return plan
@@ -122,7 +124,7 @@ def main(argv=None) -> int:
   print(json.dumps(summary, indent=1), file=sys.stderr)
   result = {"base": args.base, "family": args.family, "method": args.method, "num": args.num, "settings": settings,
             "seed": heldout.HELDOUT_SEED, "summary": summary, "rows": rows}
-  name = f"ab_{args.family}_{args.num}" + "".join(f"_{k}" for k in settings)
+  name = f"ab_{args.method}_{args.family}_{args.num}" + "".join(f"_{k}" for k in settings)
   print("wrote", benchmarking.write_result(name, result, args.out), file=sys.stderr)
   return 0
 

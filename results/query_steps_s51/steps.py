@@ -8,14 +8,16 @@ seeds 6.3 ms and the optimiser 29.2 ms when each is timed alone (`../gpu_h200_s5
    confirmation, every host transfer); the rest of the query's T.P. is host work between them. Blocking removes
    the little overlap of host and device that asynchronous dispatch gives, so the wrapped query is a little slower
    than the plain one, which is timed beside it.
-2. `blocks`: the optimiser's cost split into an iteration's and a check's, from the first problem's seeds with
+2. `blocks`: the optimiser's cost split into an evaluation's and a check's, from the first problem's seeds with
    1 and all candidates. Convergence is switched off (`converged_fraction=-1`), so that a run is exactly
-   `max_iterations / check_every` blocks, each of `check_every + 1` evaluations and one check (multipliers, the
-   goal projection, the acceptance test without the exact clearances, which only converged candidates get); runs of
-   240 iterations with `check_every` 20, 40 and 120 give by least squares ms = evaluations * e + checks * c.
+   `max_iterations / check_every` blocks, each of `check_every + 1` evaluations and one check (the multipliers and
+   the goal projection; the acceptance test only where the optimiser tests unconverged candidates, i.e. before the
+   check skip of `../check_skip_s51/`), then the final test of every candidate; runs of 120 and 240 iterations with
+   `check_every` 20 and 120 give by least squares ms = evaluations * e + checks * c + fixed.
 3. `programs` (devices with kernels to trace): one plan of the first problem under the profiler, its device
-   kernels grouped by the XLA program (module) they belong to, in order: each program run's span, busy time and
-   kernels, and the device's idle time before it (the host's work, transfers and launches between programs).
+   kernels grouped into runs of one XLA program (module) each, in order: each run's span, busy time and kernels,
+   and the device's idle time before it (the host's work, transfers and launches between programs). Kernels
+   without a module (copies) count in the run they fall in; a gap of over `SPLIT_US` splits a program's run.
 
 Medians over problems of the median of `--repeats` calls, after one untimed call. Writes steps_<device>.json.
 """
@@ -39,8 +41,8 @@ from ptdm_jax import benchmarking
 from ptdm_jax import planner as planner_lib
 from ptdm_jax import scene as scene_lib
 
-BLOCK_ITERATIONS = 240
-BLOCK_LENGTHS = (20, 40, 120)
+BLOCK_RUNS = ((120, 20), (240, 20), (120, 120), (240, 120))  # (iterations, check_every)
+SPLIT_US = 200.0
 
 
 class StepClock:
@@ -122,9 +124,9 @@ def blocks(method_name: str, family: str, problem, capacity, repeats: int) -> di
   for count in sorted({1, total}):
     take = lambda tree: jax.tree.map(lambda a: a[:, :count], tree)
     rows = []
-    for length in BLOCK_LENGTHS:
+    for iterations, length in BLOCK_RUNS:
       config = dataclasses.replace(method.config, converged_fraction=-1.0, survivors=0, polish_iterations=0,
-                                   max_iterations=BLOCK_ITERATIONS, check_every=length)
+                                   max_iterations=iterations, check_every=length)
       run = lambda: planner_lib._optimize_candidates(batch, take(params), take(candidates), config)
       result = jax.block_until_ready(run())
       ms = 1e3 * benchmarking.median_seconds(run, repeats, warmup=0)
@@ -143,19 +145,20 @@ def programs(method_name: str, family: str, problem, capacity, trace_dir: str) -
   planner = planner_lib.Planner(method_name, family=family, min_capacity=capacity)
   plan = lambda: planner.plan([problem.scene], [problem.start], [problem.goal])[0]
   plan(), plan()  # compiles
-  with jax.profiler.trace(trace_dir):
+  with jax.profiler.trace(trace_dir, create_perfetto_trace=True):
     traced = plan()
   device = sorted(trace_events(trace_dir)[0], key=lambda e: e["ts"])
   runs = []
   for e in device:  # consecutive kernels of one module: one run of that program
-    module = e.get("args", {}).get("hlo_module", e["name"])
-    if runs and runs[-1]["module"] == module:
-      run = runs[-1]
-      run["end"], run["busy_us"], run["kernels"] = max(run["end"], e["ts"] + e["dur"]), run["busy_us"] + e["dur"], \
-          run["kernels"] + 1
+    module = e.get("args", {}).get("hlo_module")
+    last = runs[-1] if runs else None
+    if last and (module is None or module == last["module"]) and e["ts"] - last["end"] <= SPLIT_US:
+      last["end"] = max(last["end"], e["ts"] + e["dur"])
+      last["busy_us"] += e["dur"]
+      last["kernels"] += 1
     else:
-      runs.append({"module": module, "start": e["ts"], "end": e["ts"] + e["dur"], "busy_us": e["dur"], "kernels": 1,
-                   "idle_before_us": (e["ts"] - runs[-1]["end"]) if runs else 0.0})
+      runs.append({"module": module or e["name"], "start": e["ts"], "end": e["ts"] + e["dur"], "busy_us": e["dur"],
+                   "kernels": 1, "idle_before_us": (e["ts"] - last["end"]) if last else 0.0})
   origin = runs[0]["start"] if runs else 0.0
   rows = [{"module": r["module"][:80], "at_ms": round(1e-3 * (r["start"] - origin), 3),
            "span_us": round(r["end"] - r["start"], 1), "busy_us": round(r["busy_us"], 1), "kernels": r["kernels"],
@@ -181,15 +184,14 @@ def main(argv=None) -> int:
             "methods": {}}
   for m in args.methods.split(","):
     result["methods"][m] = {}
-    if "blocks" in parts:
-      result["methods"][m]["blocks"] = blocks(m, args.family, problems[0], capacity, args.repeats)
-    if "steps" in parts:
-      result["methods"][m]["steps"] = steps(m, args.family, problems, capacity, args.repeats)
-    print("wrote", benchmarking.write_result("steps", result, args.out), file=sys.stderr)
-    if "programs" in parts and jax.default_backend() != "cpu":  # last: a failure here keeps the rest written
-      trace_dir = os.path.join(tempfile.gettempdir(), f"steps_trace_{m}")
-      result["methods"][m]["programs"] = programs(m, args.family, problems[0], capacity, trace_dir)
-      print("wrote", benchmarking.write_result("steps", result, args.out), file=sys.stderr)
+    work = {"steps": lambda: steps(m, args.family, problems, capacity, args.repeats),
+            "blocks": lambda: blocks(m, args.family, problems[0], capacity, args.repeats),
+            "programs": lambda: programs(m, args.family, problems[0], capacity,
+                                         tempfile.mkdtemp(prefix="steps_trace_"))}
+    for part in ("steps", "blocks", "programs"):  # written after each: a time box that cuts one keeps the others
+      if part in parts and (part != "programs" or jax.default_backend() != "cpu"):
+        result["methods"][m][part] = work[part]()
+        print("wrote", benchmarking.write_result("steps", result, args.out), file=sys.stderr)
   return 0
 
 
