@@ -1,7 +1,7 @@
 """Session 51's H100 rows (the variables scaled per channel) beside the same problems' rows before the scaling:
-PTDM (2 rounds) on the first 1,000 held-out Mixed problems against session 50's H200 row (c2d44ae with its two
-optimiser patches, committed since), the classical planner on the first 300 against session 50's H200 row as
-committed there; and P.R. (PTDM's durations over the classical planner's) on the problems both solve, this session's
+PTDM (2 rounds) on the first 1,000 held-out Mixed problems and the classical planner on the first 300, each against
+session 50's H200 row with that session's two optimiser patches (c2d44ae with them, committed since: the code before
+session 51's changes); and P.R. (PTDM's durations over the classical planner's) on the problems both solve, this session's
 rows against each other and session 50's against each other. Since session 41's full-float32 products a GPU's plans
 are as long as this CPU's, so durations compare across the two cards; T.P. only roughly. Writes compare.json here.
 
@@ -19,7 +19,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROWS = {("ptdm", "s51"): "mixed_ptdm/benchmark_h100.json",
         ("ptdm", "s50"): "../gpu_h200_s50/mixed_ptdm/benchmark_h200.json",
         ("classical", "s51"): "mixed_classical300/benchmark_h100.json",
-        ("classical", "s50"): "../gpu_h200_s50/mixed_classical_base/benchmark_h200.json"}
+        ("classical", "s50"): "../gpu_h200_s50/mixed_classical/benchmark_h200.json"}
 
 
 def row(method: str, session: str) -> dict:

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Session 51's GPU calls (repository root on the GPU machine, carry [".whl"], PTDM_JAX_COMMIT set):
 #   rows    PTDM (2 rounds) and the classical planner on the first 1,000 held-out Mixed problems, as committed
-#   ptdm    the PTDM row alone
+#   ptdm    the PTDM row alone (run in session 51: results/gpu_h100_s51/); classical: the classical row alone
 #   steps   where a PTDM query's time goes (results/query_steps_s51/steps.py: the plan's device programs timed one
 #           by one, the optimiser's cost split into an evaluation's and a check's, a traced plan by XLA program),
 #           without and with (as committed) results/check_skip_s51/check_skip.patch (a check where no candidate
@@ -29,6 +29,8 @@ case ${1:-} in
     bench 255 mixed classical 1000 mixed_classical ;;
   ptdm)  # the first of them alone, for a call with little device time left
     bench 270 mixed ptdm 1000 mixed_ptdm ;;
-  *) echo "usage: gpu.sh rows|ptdm|steps|steps2"; exit 2 ;;
+  classical)  # the second alone
+    bench 270 mixed classical 1000 mixed_classical ;;
+  *) echo "usage: gpu.sh rows|ptdm|classical|steps|steps2"; exit 2 ;;
 esac
 ls -la "$OUT"
